@@ -1,0 +1,38 @@
+# Two commands: `make demo` and `make test`. Both create .venv, install the pinned
+# dependencies (only when requirements.txt / setup.py changed), then run.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+# Tests and nodes use their own DDS domain; keep numerical libraries to the 2 cores.
+export PYTHONUNBUFFERED := 1
+export MUJOCO_GL ?= egl
+
+.PHONY: all setup test demo bench lint clean
+
+all: test
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt setup.py setup.cfg package.xml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip setuptools wheel
+	$(PY) -m pip install --quiet -r requirements.txt
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+demo: $(STAMP)
+	$(VENV)/bin/samlfd-demo $(DEMO_ARGS)
+
+bench: $(STAMP)
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+lint: $(STAMP)
+	$(PY) -m flake8 samlfd_ros test bench setup.py
+
+clean:
+	rm -rf $(VENV) build install log *.egg-info

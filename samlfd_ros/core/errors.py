@@ -1,0 +1,13 @@
+"""Exceptions of the SAMLfD core; each carries the offending values in its message."""
+
+
+class SamlfdError(Exception):
+    """Base class of every error the core raises on purpose."""
+
+
+class InvalidInputError(SamlfdError, ValueError):
+    """An argument has the wrong shape, type or value (message says what was expected)."""
+
+
+class NotFittedError(SamlfdError, RuntimeError):
+    """A result was asked for before the computation that produces it ran."""
