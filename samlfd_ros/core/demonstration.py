@@ -1,0 +1,217 @@
+"""A single demonstration: validated positions, optional timestamps and orientations.
+
+Shapes are time-first: positions ``(T, n)`` with n >= 1 (2-D LASA, 3-D task space,
+6-D joint space), timestamps ``(T,)`` in seconds, orientations ``(T, 4)`` as unit
+quaternions in ROS order (x, y, z, w).
+
+Pre-processing follows the paper's "noise filtering and resampling": resampling to
+N points by arc length, by time, or by Douglas-Peucker reduction to N points (which
+keeps corners; the authors' examples use it), and an optional smoothing filter.
+"""
+from dataclasses import dataclass, field, replace
+import heapq
+import logging
+from typing import Optional
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from scipy.spatial.transform import Rotation, Slerp
+
+from .errors import InvalidInputError
+from .validation import as_float_array, check_choice
+
+LOG = logging.getLogger(__name__)
+
+RESAMPLE_METHODS = ('arc-length', 'time', 'douglas-peucker')
+
+
+def arc_length(positions: np.ndarray) -> np.ndarray:
+    """Cumulative arc length ``(T,)`` of a path ``(T, n)``, starting at 0."""
+    seg = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)])
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """One demonstrated trajectory.
+
+    positions: (T, n) [m or rad]; times: (T,) [s], strictly increasing, or None
+    (then samples are taken as equally spaced over a unit duration); orientations:
+    (T, 4) unit quaternions x, y, z, w, or None.
+    """
+
+    positions: np.ndarray
+    times: Optional[np.ndarray] = None
+    orientations: Optional[np.ndarray] = None
+    name: str = ''
+    metadata: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self):
+        pos = as_float_array('positions', self.positions)
+        if pos.ndim == 1:
+            pos = pos[:, None]
+        if pos.ndim != 2:
+            raise InvalidInputError(
+                f'positions has incorrect shape, expected (T, n) got {pos.shape}')
+        if pos.shape[0] < 3:
+            raise InvalidInputError(
+                f'a demonstration needs at least 3 samples, got {pos.shape[0]}')
+        if pos.shape[1] < 1:
+            raise InvalidInputError('positions has no dimensions, expected (T, n) with n >= 1')
+        if arc_length(pos)[-1] <= 0.0:
+            raise InvalidInputError('the demonstration has zero path length (it never moves)')
+        pos.setflags(write=False)
+        object.__setattr__(self, 'positions', pos)
+        if self.times is not None:
+            t = as_float_array('times', self.times, shape=(pos.shape[0],))
+            if np.any(np.diff(t) <= 0):
+                i = int(np.argmax(np.diff(t) <= 0))
+                raise InvalidInputError(
+                    f'times must be strictly increasing; times[{i + 1}] = {t[i + 1]} '
+                    f'<= times[{i}] = {t[i]}')
+            t.setflags(write=False)
+            object.__setattr__(self, 'times', t)
+        if self.orientations is not None:
+            q = as_float_array('orientations', self.orientations, shape=(pos.shape[0], 4))
+            norms = np.linalg.norm(q, axis=1)
+            if np.any(norms < 1e-9):
+                raise InvalidInputError('orientations contain a zero quaternion')
+            q = q / norms[:, None]
+            q.setflags(write=False)
+            object.__setattr__(self, 'orientations', q)
+
+    # -- properties -----------------------------------------------------------------
+    @property
+    def n_samples(self) -> int:
+        """T, the number of samples."""
+        return self.positions.shape[0]
+
+    @property
+    def n_dims(self) -> int:
+        """N, the number of position dimensions."""
+        return self.positions.shape[1]
+
+    @property
+    def start(self) -> np.ndarray:
+        """The initial point (n,)."""
+        return self.positions[0]
+
+    @property
+    def end(self) -> np.ndarray:
+        """The final point (n,)."""
+        return self.positions[-1]
+
+    @property
+    def curve_length(self) -> float:
+        """Total arc length of the path."""
+        return float(arc_length(self.positions)[-1])
+
+    @property
+    def duration(self) -> float:
+        """Duration [s] (1.0 when there are no timestamps)."""
+        return float(self.times[-1] - self.times[0]) if self.times is not None else 1.0
+
+    def normalized_time(self) -> np.ndarray:
+        """Time mapped to [0, 1], (T,); equally spaced when there are no timestamps."""
+        if self.times is None:
+            return np.linspace(0.0, 1.0, self.n_samples)
+        return (self.times - self.times[0]) / (self.times[-1] - self.times[0])
+
+    # -- pre-processing -----------------------------------------------------------
+    def resample(self, n_samples: int, method: str = 'arc-length') -> 'Demonstration':
+        """Return the demonstration resampled to ``n_samples`` points.
+
+        method: 'arc-length' (equal spacing along the path), 'time' (equal spacing in
+        time) or 'douglas-peucker' (keep the N most significant original samples,
+        so corners survive). Timestamps and orientations follow the new samples.
+        """
+        check_choice('method', method, RESAMPLE_METHODS)
+        n_samples = int(n_samples)
+        if n_samples < 3:
+            raise InvalidInputError(f'n_samples must be >= 3, got {n_samples}')
+        if method == 'douglas-peucker':
+            if n_samples > self.n_samples:
+                raise InvalidInputError(
+                    f'Douglas-Peucker keeps original samples: n_samples must be <= '
+                    f'{self.n_samples}, got {n_samples}')
+            idx = douglas_peucker_indices(self.positions, n_samples)
+            return replace(
+                self, positions=self.positions[idx],
+                times=None if self.times is None else self.times[idx],
+                orientations=None if self.orientations is None else self.orientations[idx])
+        if method == 'arc-length':
+            u_old = arc_length(self.positions)
+            # Repeated points (zero-length segments) make u non-increasing; drop them.
+            keep = np.concatenate([[True], np.diff(u_old) > 0])
+        else:
+            u_old = self.normalized_time()
+            keep = np.ones(self.n_samples, dtype=bool)
+        u_old = u_old[keep]
+        u_new = np.linspace(u_old[0], u_old[-1], n_samples)
+        pos = np.column_stack([np.interp(u_new, u_old, c) for c in self.positions[keep].T])
+        times = None
+        if self.times is not None:
+            times = np.interp(u_new, u_old, self.times[keep])
+        quats = None
+        if self.orientations is not None:
+            slerp = Slerp(u_old, Rotation.from_quat(self.orientations[keep]))
+            quats = slerp(np.clip(u_new, u_old[0], u_old[-1])).as_quat()
+        return replace(self, positions=pos, times=times, orientations=quats)
+
+    def smooth(self, sigma: float) -> 'Demonstration':
+        """Return a Gaussian-filtered copy (sigma in samples); the end points are kept.
+
+        Noise filtering before learning, as the paper applies to raw demonstrations.
+        The first and last samples stay where they were so the task's endpoints do
+        not move; ``sigma = 0`` returns the demonstration unchanged.
+        """
+        sigma = float(sigma)
+        if sigma < 0 or not np.isfinite(sigma):
+            raise InvalidInputError(f'sigma must be >= 0, got {sigma}')
+        if sigma == 0:
+            return self
+        pos = gaussian_filter1d(self.positions, sigma, axis=0, mode='nearest')
+        pos[0], pos[-1] = self.positions[0], self.positions[-1]
+        return replace(self, positions=pos)
+
+
+def douglas_peucker_indices(positions: np.ndarray, n_keep: int) -> np.ndarray:
+    """Indices (n_keep,), sorted, of the samples a Douglas-Peucker reduction to N keeps.
+
+    Starting from the two endpoints, repeatedly splits the segment whose farthest
+    original sample (perpendicular distance to the chord, in n-D) is largest, until
+    ``n_keep`` samples are kept. This is the "reduce to N points" variant of
+    Douglas-Peucker (Douglas & Peucker 1973), which keeps sharp corners.
+    """
+    T = positions.shape[0]
+    n_keep = min(int(n_keep), T)
+    kept = {0, T - 1}
+    heap = []
+
+    def push(i0, i1):
+        if i1 - i0 < 2:
+            return
+        d, k = _farthest_from_chord(positions, i0, i1)
+        heapq.heappush(heap, (-d, k, i0, i1))
+
+    push(0, T - 1)
+    while len(kept) < n_keep and heap:
+        _, k, i0, i1 = heapq.heappop(heap)
+        kept.add(k)
+        push(i0, k)
+        push(k, i1)
+    return np.array(sorted(kept))
+
+
+def _farthest_from_chord(positions, i0, i1):
+    a, b = positions[i0], positions[i1]
+    pts = positions[i0 + 1:i1]
+    ab = b - a
+    denom = float(ab @ ab)
+    if denom == 0.0:
+        d = np.linalg.norm(pts - a, axis=1)
+    else:
+        u = np.clip((pts - a) @ ab / denom, 0.0, 1.0)
+        d = np.linalg.norm(pts - (a + u[:, None] * ab), axis=1)
+    k = int(np.argmax(d))
+    return float(d[k]), i0 + 1 + k
