@@ -1,0 +1,209 @@
+"""bag_replay: publish every message of a rosbag2 bag at its recorded timing.
+
+Does the job of `ros2 bag play` where rosbag2 is not installed (this environment).
+Messages go out as the recorded CDR bytes (no deserialize / serialize round trip), each
+topic with the QoS its recording publisher offered, so a latched topic such as
+/samlfd/demonstration is replayed transient local and reaches late subscribers.
+
+Timing: message k is published at t_0 + sum_{i<=k} (stamp_i - stamp_{i-1}) / rate on the
+monotonic clock, so the schedule does not drift, a changed rate takes effect from the
+next message, and pausing shifts the rest of the schedule. Header stamps inside the
+messages are left as recorded; no /clock is published (sim_bridge owns /clock).
+
+Run:  bag_replay --ros-args -p bag:=/path/to/bag -p rate:=2.0
+"""
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from typing import Dict, List, Optional
+
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.task import Future
+
+from samlfd_ros.nodes import bag_io
+from samlfd_ros.nodes.common import (declare_params, load_node_defaults, ParamSpec,
+                                     run_node, validate_params, with_defaults)
+
+NODE_NAME = 'bag_replay'
+
+#: Parameters; defaults here are the fallbacks, config/bag_replay.yaml overrides them.
+PARAMS = [
+    ParamSpec('bag', '', 'Path of the rosbag2 bag directory to play', read_only=True),
+    ParamSpec('rate', 1.0, 'Playback speed factor (2.0 = twice as fast) [-]',
+              range=(0.01, 100.0, 0.0)),
+    ParamSpec('loop', False, 'Start again from the beginning when the bag ends'),
+    ParamSpec('topics', [], 'Topics to play; empty = every topic of the bag',
+              read_only=True, type_=Parameter.Type.STRING_ARRAY),
+    ParamSpec('paused', False, 'Hold playback while true (set at run time to pause/resume)'),
+    ParamSpec('start_delay', 0.5, 'Wait before the first message so DDS discovery can '
+              'match subscribers; volatile messages sent before a match are lost [s]',
+              range=(0.0, 60.0, 0.0)),
+    ParamSpec('linger', 1.0, 'Stay up after the last message, so reliable messages are '
+              'delivered and latched topics still reach late subscribers [s]',
+              range=(0.0, 3600.0, 0.0)),
+]
+
+_SLEEP_SLICE = 0.05  # [s] longest uninterrupted sleep: bounds the reaction to stop/pause
+
+
+class BagReplay(Node):
+    """Publishes a bag's messages with recorded timing; see the module docstring.
+
+    BagReplay(**kwargs) passes kwargs to Node (parameter_overrides, context, ...), so tests
+    build it in-process. autostart=True (what main() uses) plays in a background thread
+    and completes `done` afterwards; otherwise call replay_once() yourself.
+    """
+
+    def __init__(self, autostart: bool = False, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self._specs = with_defaults(PARAMS, load_node_defaults(NODE_NAME))
+        params = declare_params(self, self._specs)
+        self.add_on_set_parameters_callback(lambda ps: validate_params(self._specs, ps))
+        self.exit_code = 0
+        self.done = Future()
+        self._stop = threading.Event()
+        self._thread: Optional[threading.Thread] = None
+
+        if not params['bag']:
+            raise ValueError('parameter "bag" is empty: give the bag directory, '
+                             'e.g. --ros-args -p bag:=/path/to/bag')
+        self.bag = params['bag']
+        info = bag_io.bag_topics(self.bag)
+        wanted = params['topics'] or sorted(info)
+        missing = [t for t in wanted if t not in info]
+        if missing:
+            raise ValueError(f'topic(s) {missing} are not in bag {self.bag}; '
+                             f'it has {sorted(info)}')
+        self.topics: List[str] = list(wanted)
+        self._topic_publishers = {}
+        for topic in self.topics:
+            msg_type = bag_io.message_class(info[topic].msgtype)
+            self._topic_publishers[topic] = self.create_publisher(msg_type, topic, info[topic].qos)
+        self._n_messages = sum(info[t].count for t in self.topics)
+        described = ', '.join(
+            f'{t} ({info[t].count} x {info[t].msgtype}'
+            f'{", latched" if info[t].transient_local else ""})' for t in self.topics)
+        self.get_logger().info(f'bag {self.bag}: will play {self._n_messages} messages on '
+                               f'{len(self.topics)} topic(s): {described}')
+        if autostart:
+            self._thread = threading.Thread(target=self._run, name='bag_replay', daemon=True)
+            self._thread.start()
+
+    # ------------------------------------------------------------------ playing
+
+    def subscriber_counts(self) -> Dict[str, int]:
+        """{topic: number of matched subscriptions}."""
+        return {t: p.get_subscription_count() for t, p in self._topic_publishers.items()}
+
+    def wait_for_subscribers(self, topics=None, timeout: float = 5.0) -> bool:
+        """Block until every topic (default: all played) has a subscriber; False on timeout."""
+        topics = self.topics if topics is None else list(topics)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not self._stop.is_set():
+            if all(self._topic_publishers[t].get_subscription_count() > 0 for t in topics):
+                return True
+            time.sleep(0.01)
+        return False
+
+    def replay_once(self) -> int:
+        """Play the bag once, blocking, and return the number of messages published.
+
+        Returns early (with the count so far) when stop() is called or the context ends.
+        """
+        rate = self._param('rate')
+        self.get_logger().info(f'playing {self.bag} at rate {rate:g}')
+        started = time.monotonic()
+        target = None  # [s] monotonic time the current message is due
+        prev_stamp_ns = None
+        published = 0
+        for topic, stamp_ns, raw in bag_io.read_bag(self.bag, self.topics, raw=True):
+            if target is None:
+                target = time.monotonic()
+            else:
+                target += max(0, stamp_ns - prev_stamp_ns) * 1e-9 / self._param('rate')
+            prev_stamp_ns = stamp_ns
+            target = self._sleep_until(target)
+            if target is None:
+                break
+            self._topic_publishers[topic].publish(raw)
+            published += 1
+        elapsed = time.monotonic() - started
+        self.get_logger().info(f'published {published} of {self._n_messages} messages '
+                               f'in {elapsed:.2f} s')
+        return published
+
+    def stop(self) -> None:
+        """Ask a running replay (and the autostart loop) to end after the current message."""
+        self._stop.set()
+
+    def _param(self, name: str):
+        return self.get_parameter(name).value
+
+    def _sleep_until(self, target: float) -> Optional[float]:
+        """Sleep until the monotonic time target; return it, shifted by any pause.
+
+        None means: stop now (stop() was called or the context shut down).
+        """
+        was_paused = False
+        while True:
+            if self._stop.is_set() or not self.context.ok():
+                return None
+            if self._param('paused'):
+                if not was_paused:
+                    self.get_logger().info('paused (set paused:=false to resume)')
+                    was_paused = True
+                pause_start = time.monotonic()
+                self._stop.wait(_SLEEP_SLICE)
+                target += time.monotonic() - pause_start
+                continue
+            if was_paused:
+                self.get_logger().info('resumed')
+                was_paused = False
+            remaining = target - time.monotonic()
+            if remaining <= 0:
+                return target
+            self._stop.wait(min(remaining, _SLEEP_SLICE))
+
+    def _run(self) -> None:
+        """Autostart: wait start_delay, play (again while loop), linger, complete done."""
+        try:
+            if self._stop.wait(self._param('start_delay')):
+                return
+            while True:
+                self.replay_once()
+                if self._stop.is_set() or not self._param('loop'):
+                    break
+                self.get_logger().info('loop: starting again')
+            linger = self._param('linger')
+            if linger > 0 and not self._stop.is_set():
+                self.get_logger().info(f'done; staying up {linger:g} s for late subscribers')
+                self._stop.wait(linger)
+        except Exception as exc:  # noqa: BLE001 - report in plain words, then exit 1
+            self.get_logger().error(f'replay failed: {exc}')
+            self.exit_code = 1
+        finally:
+            if not self.done.done():
+                self.done.set_result(self.exit_code)
+
+    def destroy_node(self):
+        """Stop the replay thread before the publishers go away."""
+        self.stop()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Console script `bag_replay`: play the bag given by the `bag` parameter, then exit."""
+    try:
+        return run_node(lambda: BagReplay(autostart=True), args)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f'bag_replay: {exc}', file=sys.stderr)
+        return 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
