@@ -1,0 +1,150 @@
+"""Tests of samlfd_ros.core.demonstration, grid and the demonstration loaders."""
+import numpy as np
+import pytest
+
+from samlfd_ros.core.demonstration import arc_length, Demonstration, douglas_peucker_indices
+from samlfd_ros.core.errors import InvalidInputError
+from samlfd_ros.core.grid import make_grid
+from samlfd_ros.core.io import lasa_shapes, load_demonstration, load_lasa, save_demonstration
+
+
+def wavy(T=300, n=3):
+    t = np.linspace(0, 1, T)
+    return np.column_stack([np.sin((k + 1) * t * 3) + t * k for k in range(n)])
+
+
+@pytest.mark.parametrize('positions, times, match', [
+    (np.zeros((2, 2)), None, 'at least 3 samples'),
+    ([[0, 0], [1, np.nan], [2, 2]], None, 'finite'),
+    ([[0, 0], [1, np.inf], [2, 2]], None, 'finite'),
+    (np.zeros((3, 2, 2)), None, r'expected \(T, n\)'),
+    (np.ones((5, 2)), None, 'zero path length'),
+    (wavy(5), [0, 1, 1, 2, 3], 'strictly increasing'),
+    (wavy(5), [0, 1, 2], r'expected \(5,\)'),
+    ('abc', None, 'numeric'),
+])
+def test_invalid_demonstrations_are_refused(positions, times, match):
+    """Too few samples, NaN/Inf, wrong shape, no motion, bad times: a clear error."""
+    with pytest.raises(InvalidInputError, match=match):
+        Demonstration(positions, times=times)
+
+
+def test_one_dimensional_input_becomes_a_column():
+    """A (T,) array is a 1-D demonstration (T, 1)."""
+    assert Demonstration(np.arange(5.0)).positions.shape == (5, 1)
+
+
+def test_arc_length_resampling_is_equally_spaced():
+    """Arc-length resampling spaces samples equally along the path, keeps both endpoints."""
+    d = Demonstration(wavy(), times=np.linspace(0, 2, 300))
+    r = d.resample(57, 'arc-length')
+    seg = np.linalg.norm(np.diff(r.positions, axis=0), axis=1)
+    # chords of equal arcs differ only where the path bends (a few percent here)
+    assert r.n_samples == 57 and np.ptp(seg) < 3e-2 * seg.mean()
+    assert np.isclose(arc_length(r.positions)[-1], d.curve_length, rtol=5e-3)
+    assert np.allclose(r.start, d.start) and np.allclose(r.end, d.end)
+    assert np.all(np.diff(r.times) > 0)
+
+
+def test_time_resampling_follows_timestamps():
+    """Time resampling puts samples at equal times, interpolating positions linearly."""
+    t = np.linspace(0, 1, 200) ** 2
+    d = Demonstration(np.column_stack([t, 2 * t]), times=t)
+    r = d.resample(11, 'time')
+    assert np.allclose(r.times, np.linspace(0, 1, 11))
+    assert np.allclose(r.positions[:, 0], r.times)
+
+
+def test_douglas_peucker_keeps_corners():
+    """Reducing a square path to 5 points keeps exactly its four corners and the end."""
+    side = np.linspace(0, 1, 50, endpoint=False)
+    sq = np.vstack([np.column_stack([side, 0 * side]), np.column_stack([1 + 0 * side, side]),
+                    np.column_stack([1 - side, 1 + 0 * side]), [[0, 1]]])
+    idx = douglas_peucker_indices(sq, 4)
+    assert np.allclose(sq[idx], [[0, 0], [1, 0], [1, 1], [0, 1]])
+    r = Demonstration(sq).resample(4, 'douglas-peucker')
+    assert np.allclose(r.positions, [[0, 0], [1, 0], [1, 1], [0, 1]])
+    with pytest.raises(InvalidInputError, match='<= 151'):
+        Demonstration(sq).resample(500, 'douglas-peucker')
+
+
+def test_orientations_follow_resampling():
+    """Orientations are slerped at the new samples and stay unit quaternions."""
+    T = 100
+    ang = np.linspace(0, np.pi / 2, T)
+    q = np.column_stack([0 * ang, 0 * ang, np.sin(ang / 2), np.cos(ang / 2)])
+    d = Demonstration(np.column_stack([np.linspace(0, 1, T)] * 3), orientations=q)
+    r = d.resample(11, 'arc-length')
+    assert np.allclose(np.linalg.norm(r.orientations, axis=1), 1)
+    assert np.allclose(2 * np.arctan2(r.orientations[:, 2], r.orientations[:, 3]),
+                       np.linspace(0, np.pi / 2, 11), atol=1e-6)
+
+
+def test_smoothing_reduces_noise_and_keeps_endpoints():
+    """Gaussian smoothing lowers the noise and leaves the endpoints in place."""
+    rng = np.random.default_rng(0)
+    clean = wavy()
+    noisy = Demonstration(clean + rng.normal(0, 0.02, clean.shape))
+    smooth = noisy.smooth(4.0)
+    assert np.allclose(smooth.start, noisy.start) and np.allclose(smooth.end, noisy.end)
+    inner = slice(20, -20)
+    assert np.std((smooth.positions - clean)[inner]) < 0.5 * np.std(
+        (noisy.positions - clean)[inner])
+    assert noisy.smooth(0) is noisy
+
+
+@pytest.mark.parametrize('suffix', ['.npy', '.csv', '.h5'])
+def test_file_round_trip(tmp_path, suffix):
+    """A demonstration written as .npy/.csv/.h5 loads back equal (times, quaternions too)."""
+    T = 20
+    q = np.tile([0, 0, 0, 1.0], (T, 1))
+    d = Demonstration(wavy(T), times=np.linspace(0, 1, T), orientations=q)
+    back = load_demonstration(save_demonstration(d, tmp_path / f'demo{suffix}'))
+    assert np.allclose(back.positions, d.positions)
+    if suffix != '.npy':
+        assert np.allclose(back.times, d.times) and np.allclose(back.orientations, q)
+
+
+def test_csv_without_header(tmp_path):
+    """A header-less CSV is all position columns."""
+    path = tmp_path / 'plain.csv'
+    np.savetxt(path, wavy(10, 2), delimiter=',')
+    assert load_demonstration(path).positions.shape == (10, 2)
+
+
+def test_lasa_loader():
+    """LASA shapes load as 1000 x 2 demonstrations; unknown names list the valid ones."""
+    assert len(lasa_shapes()) == 30
+    d = load_lasa('Saeghe', 0)
+    assert d.positions.shape == (1000, 2) and d.name == 'Saeghe[0]'
+    assert np.allclose(load_demonstration('lasa:Saeghe:0').positions, d.positions)
+    with pytest.raises(InvalidInputError, match='valid:'):
+        load_lasa('Nope')
+    with pytest.raises(InvalidInputError, match='does not exist'):
+        load_demonstration('/no/such/file.npy')
+    with pytest.raises(InvalidInputError, match='unsupported'):
+        load_demonstration(__file__)
+
+
+def test_grid_points_and_default_half_width():
+    """A grid holds prod(k) points in meshgrid 'ij' order; default half-width is L / 4."""
+    d = Demonstration(wavy(n=3))
+    g = make_grid(d.start, (3, 4, 5), curve_length=d.curve_length)
+    assert g.points.shape == (60, 3) and g.shape == (3, 4, 5)
+    assert np.allclose(g.half_width, d.curve_length / 4)
+    assert np.allclose(g.points.reshape(3, 4, 5, 3)[:, 0, 0, 0], g.axes[0])
+    assert np.allclose(g.points.mean(axis=0), d.start)
+    assert g.index_of(g.points[17] + 1e-9) == 17
+    assert np.allclose(arc_length(d.positions)[-1], d.curve_length)
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    ({'points_per_dim': 1, 'half_width': 1.0}, 'one point per dimension'),
+    ({'points_per_dim': (3, 3), 'half_width': 1.0}, 'have 3 entries'),
+    ({'points_per_dim': 3, 'half_width': -1.0}, '> 0'),
+    ({'points_per_dim': 3}, 'curve_length'),
+])
+def test_grid_errors(kwargs, match):
+    """Bad grid settings raise naming the setting."""
+    with pytest.raises(InvalidInputError, match=match):
+        make_grid(np.zeros(3), **kwargs)
