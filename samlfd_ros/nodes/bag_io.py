@@ -346,7 +346,8 @@ def read_bag(path: PathLike, topics: Optional[Iterable[str]] = None, raw: bool =
              ) -> Iterator[Tuple[str, int, object]]:
     """Yield (topic, stamp_ns, message) in recorded time order.
 
-    topics: only these (None = all); a topic not in the bag raises ValueError.
+    topics: only these (None = all); a topic not in the bag raises ValueError (when
+            iteration starts: this is a generator).
     raw:    yield the serialized bytes instead of deserialized rclpy messages
             (what a replayer publishes without the round trip).
     """
