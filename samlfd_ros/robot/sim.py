@@ -1,0 +1,476 @@
+"""MuJoCo simulation of the arm: position servos, trajectory following and freedrive teaching.
+
+The scene is built from the robot's URDF with ``mujoco.MjSpec`` (the file Pinocchio reads), then
+completed in code: position servos on every joint, armature, damping, gravity compensation,
+a floor, lights, the implicitfast integrator at 500 Hz and a ``home`` keyframe.
+
+Modes:
+
+- servo (default): each joint's servo tracks a reference that a trajectory follower produces
+  the way ros2_control's joint_trajectory_controller does: a cubic spline through timed
+  points, a new trajectory replacing the running one from the current reference, and a hold
+  at the last point. The servo command carries velocity and inertial feed-forward
+  (ctrl = q_ref + (kv dq_ref + b dq_ref + M ddq_ref) / kp), as an industrial joint
+  controller does, so that tracking does not lag by kv / kp seconds.
+- freedrive (kinesthetic teaching): servos off, gravity compensated, extra joint damping,
+  and a virtual hand, a Cartesian spring-damper between tool0 and a hand target pose, stands
+  in for the person guiding the arm.
+
+Gravity compensation (MuJoCo ``gravcomp`` routed through the joint actuators, like a real
+arm's motors) is on in both modes, so ``effort`` is the full motor torque.
+
+Poses are of tool0 in the base frame (base_link): position [m], quaternion (x, y, z, w).
+Joint vectors are (n,) in the robot's joint-name order; times in [s].
+"""
+from dataclasses import dataclass
+import os
+from pathlib import Path
+import subprocess
+import sys
+import tempfile
+import time as walltime
+from typing import Optional, Sequence, Union
+
+import mujoco
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, CubicSpline
+from scipy.spatial.transform import Rotation
+
+from samlfd_ros.core.validation import as_float_array, check_positive
+
+from ._checks import joint_vector, unit_quaternions
+from .errors import InvalidInputError
+from .model import load_robot, RobotModel
+
+TIMESTEP = 0.002  # [s], 500 Hz physics
+# Servo gains in the range of the MuJoCo Menagerie UR5e: joints with >= 100 N m of effort
+# ("large") and the wrists.
+SERVO_GAINS = {'large': (2000.0, 400.0), 'wrist': (500.0, 100.0)}  # (kp [N m/rad], kv [N m s/rad])
+ARMATURE = 0.1                                     # [kg m^2], reflected rotor inertia
+SERVO_DAMPING = {'large': 1.0, 'wrist': 0.2}       # [N m s/rad], joint friction stand-in
+FREEDRIVE_DAMPING = {'large': 2.0, 'wrist': 0.3}   # [N m s/rad], what a guided arm feels
+HAND_STIFFNESS = (1500.0, 30.0)   # virtual hand: [N/m], [N m/rad]
+HAND_DAMPING = (80.0, 1.0)        # virtual hand: [N s/m], [N m s/rad], relative to the hand
+
+_GROUND, _ROBOT = 1, 2  # contact bits: the robot touches the floor, not itself
+
+
+@dataclass(frozen=True)
+class SimState:
+    """A snapshot of the simulated arm."""
+
+    time: float            # [s], simulation time
+    q: np.ndarray          # (n,) [rad]
+    dq: np.ndarray         # (n,) [rad/s]
+    effort: np.ndarray     # (n,) [N m], actuator torque including gravity compensation
+    tool0_pos: np.ndarray  # (3,) [m], in the base frame
+    tool0_quat: np.ndarray  # (4,) (x, y, z, w), in the base frame
+
+
+class _Reference:
+    """Joint reference of the servos: a spline from ``t0`` to ``t_end``, then a hold."""
+
+    def __init__(self, t0: float, q_hold: np.ndarray, spline=None, t_end: float = None):
+        self.t0 = t0
+        self.spline = spline
+        self.t_end = t0 if spline is None else t_end
+        self.q_hold = q_hold
+        self.zero = np.zeros_like(q_hold)
+
+    @property
+    def active(self) -> bool:
+        return self.spline is not None
+
+    def sample(self, t: float):
+        """(q_ref, dq_ref, ddq_ref), each (n,), at simulation time t."""
+        if self.spline is None or t >= self.t_end:
+            return self.q_hold, self.zero, self.zero
+        s = max(t - self.t0, 0.0)
+        return self.spline(s), self.spline(s, 1), self.spline(s, 2)
+
+
+class Simulator:
+    """Owns the MuJoCo model and data of one arm; see the module docstring."""
+
+    def __init__(self, robot: Union[str, RobotModel] = 'ur5e', timestep: float = TIMESTEP):
+        self.robot = load_robot(robot) if isinstance(robot, str) else robot
+        self.timestep = check_positive('timestep', timestep)
+        self.model = build_model(self.robot, self.timestep)
+        self.data = mujoco.MjData(self.model)
+        model = self.model
+        joint_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+                     for name in self.robot.joint_names]
+        self._qpos_adr = np.array([model.jnt_qposadr[j] for j in joint_ids])
+        self._dof_adr = np.array([model.jnt_dofadr[j] for j in joint_ids])
+        self._actuators = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+                                    for name in self.robot.joint_names])
+        self._tool_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY,
+                                            self.robot.tool_frame)
+        self._base_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY,
+                                            self.robot.base_frame)
+        self._kp = model.actuator_gainprm[self._actuators, 0].copy()
+        self._kv = -model.actuator_biasprm[self._actuators, 2].copy()
+        self._servo_gainprm = model.actuator_gainprm.copy()
+        self._servo_biasprm = model.actuator_biasprm.copy()
+        self._servo_damping = model.dof_damping.copy()
+        large = self.robot.limits.effort >= 100.0
+        self._freedrive_damping = np.where(large, FREEDRIVE_DAMPING['large'],
+                                           FREEDRIVE_DAMPING['wrist'])
+        self._jacp = np.zeros((3, model.nv))
+        self._jacr = np.zeros((3, model.nv))
+        self._mass_times = np.zeros(model.nv)
+        self._full = np.zeros(model.nv)
+        self.reset()
+
+    # ----------------------------------------------------------------- state
+    def reset(self, q=None) -> SimState:
+        """Start over at rest at q (n,) [rad] (default: the home keyframe), servos on."""
+        q = self.robot.home if q is None else joint_vector('q', q, self.robot)
+        mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
+        self.data.qpos[self._qpos_adr] = q
+        self.data.qvel[:] = 0.0
+        self._restore_servos()
+        self._freedrive = False
+        self._hand = None  # (pos_world (3,), rot_world (3, 3), vel_world (3,), time)
+        self._reference = _Reference(0.0, q.copy())
+        self.data.ctrl[self._actuators] = q
+        mujoco.mj_forward(self.model, self.data)
+        return self.state()
+
+    def state(self) -> SimState:
+        """The current :class:`SimState` (copies)."""
+        data = self.data
+        pos, quat = self._tool0_in_base()
+        return SimState(time=float(data.time), q=data.qpos[self._qpos_adr].copy(),
+                        dq=data.qvel[self._dof_adr].copy(),
+                        effort=data.qfrc_actuator[self._dof_adr].copy(),
+                        tool0_pos=pos, tool0_quat=quat)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def freedrive(self) -> bool:
+        return self._freedrive
+
+    def warnings(self) -> dict:
+        """MuJoCo warnings raised so far: {warning name: count}, only the non-zero ones."""
+        return {mujoco.mjtWarning(i).name: int(w.number)
+                for i, w in enumerate(self.data.warning) if w.number}
+
+    # ------------------------------------------------------------- stepping
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by n steps of ``timestep``."""
+        n = int(n)
+        if n < 0:
+            raise InvalidInputError(f'n must be >= 0, got {n}')
+        model, data = self.model, self.data
+        if self._freedrive:
+            if self._hand is None:
+                data.qfrc_applied[:] = 0.0
+                mujoco.mj_step(model, data, nstep=n)
+                return
+            for _ in range(n):
+                self._apply_hand()
+                mujoco.mj_step(model, data)
+            return
+        ref = self._reference
+        if not ref.active or data.time >= ref.t_end:
+            self._command(*ref.sample(data.time))
+            mujoco.mj_step(model, data, nstep=n)
+            return
+        for _ in range(n):
+            self._command(*ref.sample(data.time))
+            mujoco.mj_step(model, data)
+
+    def run_for(self, seconds: float, realtime: bool = False, rate: float = 1.0) -> SimState:
+        """Simulate ``seconds`` [s]; as fast as possible, or paced to the wall clock at
+        ``rate`` times real time when ``realtime``. Returns the final state."""
+        seconds = check_positive('seconds', seconds, strict=False)
+        n_steps = int(round(seconds / self.timestep))
+        if not realtime:
+            self.step(n_steps)
+            return self.state()
+        rate = check_positive('rate', rate)
+        chunk = max(1, int(round(0.01 / self.timestep)))  # pace every ~10 ms of sim time
+        start_wall, done = walltime.perf_counter(), 0
+        while done < n_steps:
+            k = min(chunk, n_steps - done)
+            self.step(k)
+            done += k
+            lag = start_wall + done * self.timestep / rate - walltime.perf_counter()
+            if lag > 0:
+                walltime.sleep(lag)
+        return self.state()
+
+    # ----------------------------------------------------------- trajectories
+    def set_trajectory(self, joint_names: Sequence[str], times, positions,
+                       velocities=None) -> None:
+        """Follow timed joint points, replacing any running trajectory.
+
+        ``times`` (K,) [s] from now, strictly increasing, >= 0; ``positions`` (K, m) and
+        optional ``velocities`` (K, m) for the m joints ``joint_names`` (any order, any
+        subset; the others hold their reference). The motion starts from the current
+        reference position and velocity (if ``times[0] == 0`` the first point replaces it).
+        Without velocities the points are joined by a C2 cubic spline that ends at rest;
+        with them, by cubic Hermite segments. After the last point the arm holds it.
+        Bad input raises :class:`InvalidInputError` and leaves the simulator unchanged.
+        """
+        if self._freedrive:
+            raise InvalidInputError('trajectory rejected: freedrive is on (set_freedrive(False))')
+        columns = self._joint_columns(joint_names)
+        m = len(columns)
+        times = as_float_array('times', times, ndim=1)
+        n_points = times.shape[0]
+        if n_points == 0:
+            raise InvalidInputError('times must hold at least one point, got (0,)')
+        if times[0] < 0 or np.any(np.diff(times) <= 0):
+            raise InvalidInputError(f'times must be >= 0 and strictly increasing, got '
+                                    f'{np.round(times[:6], 6).tolist()}'
+                                    f'{"..." if n_points > 6 else ""}')
+        positions = as_float_array('positions', positions, shape=(n_points, m))
+        lower, upper = self.robot.limits.lower[columns], self.robot.limits.upper[columns]
+        bad = np.argwhere((positions < lower) | (positions > upper))
+        if bad.size:
+            k, j = (int(i) for i in bad[0])
+            raise InvalidInputError(
+                f'positions[{k}, {j}] ({joint_names[j]}) = {positions[k, j]:.6g} rad is '
+                f'outside its limits [{lower[j]:.6g}, {upper[j]:.6g}]')
+        if velocities is not None:
+            velocities = as_float_array('velocities', velocities, shape=(n_points, m))
+
+        now = float(self.data.time)
+        q_now, dq_now, _ = self._reference.sample(now)
+        full_q = np.tile(q_now, (n_points, 1))
+        full_q[:, columns] = positions
+        full_dq = np.zeros_like(full_q)
+        if velocities is not None:
+            full_dq[:, columns] = velocities
+        if times[0] > 0:
+            knots = np.concatenate([[0.0], times])
+            full_q = np.vstack([q_now, full_q])
+            full_dq = np.vstack([dq_now, full_dq])
+        else:
+            knots = times
+        if knots.shape[0] == 1:
+            self._reference = _Reference(now, full_q[-1].copy())
+            return
+        if velocities is not None:
+            spline = CubicHermiteSpline(knots, full_q, full_dq, axis=0)
+        else:
+            spline = CubicSpline(knots, full_q, axis=0,
+                                 bc_type=((1, full_dq[0]), (1, np.zeros_like(q_now))))
+        self._reference = _Reference(now, full_q[-1].copy(), spline, now + knots[-1])
+
+    def hold(self, q=None) -> None:
+        """Stop any trajectory and hold q (default: the current joint positions)."""
+        q = self.data.qpos[self._qpos_adr].copy() if q is None else \
+            joint_vector('q', q, self.robot)
+        self._reference = _Reference(float(self.data.time), q)
+
+    @property
+    def trajectory_active(self) -> bool:
+        """True while a trajectory is running (before its last point's time)."""
+        return self._reference.active and self.data.time < self._reference.t_end
+
+    # -------------------------------------------------------------- freedrive
+    def set_freedrive(self, enabled: bool) -> None:
+        """Switch freedrive (teaching) on or off. Off holds the arm where it was released."""
+        enabled = bool(enabled)
+        if enabled == self._freedrive:
+            return
+        model = self.model
+        if enabled:
+            model.actuator_gainprm[self._actuators, 0] = 0.0
+            model.actuator_biasprm[self._actuators, :3] = 0.0
+            model.dof_damping[self._dof_adr] = self._freedrive_damping
+            self._freedrive = True
+        else:
+            self._restore_servos()
+            self._freedrive = False
+            self._hand = None
+            self.data.qfrc_applied[:] = 0.0
+            self.hold()
+
+    def set_hand_target(self, pos, quat_xyzw=None) -> None:
+        """Move the virtual hand to pos (3,) [m] and quat (x, y, z, w) in the base frame
+        (default orientation: tool0's current one); ``pos=None`` lets go of the arm.
+
+        The hand's velocity is estimated from its previous target and the simulation time
+        since, so the spring-damper pulls relative to a moving hand.
+        """
+        if pos is None:
+            self._hand = None
+            return
+        pos = as_float_array('pos', pos, shape=(3,))
+        if quat_xyzw is None:
+            quat_xyzw = self._tool0_in_base()[1]
+        quat = unit_quaternions('quat_xyzw', quat_xyzw, ndim=1)
+        base_pos, base_rot = self._base_pose()
+        pos_world = base_pos + base_rot @ pos
+        rot_world = base_rot @ Rotation.from_quat(quat).as_matrix()
+        now = float(self.data.time)
+        vel_world = np.zeros(3)
+        if self._hand is not None and now > self._hand[3]:
+            vel_world = (pos_world - self._hand[0]) / (now - self._hand[3])
+        self._hand = (pos_world, rot_world, vel_world, now)
+
+    # --------------------------------------------------------------- rendering
+    def snapshot(self, path, width: int = 640, height: int = 480) -> bool:
+        """Render the scene offscreen to a PNG at ``path``; False if no renderer works.
+
+        Rendering runs in a child process (MuJoCo picks its GL backend once per process),
+        trying the MUJOCO_GL the caller set, then EGL, then OSMesa.
+        """
+        path = Path(path)
+        backends = [b for b in (os.environ.get('MUJOCO_GL', ''), 'egl', 'osmesa') if b]
+        with tempfile.TemporaryDirectory() as tmp:
+            model_file = Path(tmp) / 'scene.mjb'
+            state_file = Path(tmp) / 'qpos.npy'
+            mujoco.mj_saveModel(self.model, str(model_file), None)
+            np.save(state_file, self.data.qpos)
+            for backend in dict.fromkeys(backends):
+                env = dict(os.environ, MUJOCO_GL=backend)
+                if backend == 'osmesa':
+                    env['PYOPENGL_PLATFORM'] = 'osmesa'
+                try:
+                    done = subprocess.run(
+                        [sys.executable, '-c', _RENDER_SCRIPT, str(model_file), str(state_file),
+                         str(path), str(int(width)), str(int(height))],
+                        env=env, capture_output=True, timeout=120)
+                except (OSError, subprocess.TimeoutExpired):
+                    continue
+                if done.returncode == 0 and path.is_file():
+                    return True
+        return False
+
+    # ---------------------------------------------------------------- helpers
+    def _joint_columns(self, joint_names) -> np.ndarray:
+        if isinstance(joint_names, str):
+            raise InvalidInputError('joint_names must be a sequence of names, got a string')
+        names = list(joint_names)
+        unknown = [name for name in names if name not in self.robot.joint_names]
+        if unknown:
+            raise InvalidInputError(f'unknown joint name(s) {unknown}, valid joints: '
+                                    f'{list(self.robot.joint_names)}')
+        if len(set(names)) != len(names) or not names:
+            raise InvalidInputError(f'joint_names must be non-empty and unique, got {names}')
+        return np.array([self.robot.joint_names.index(name) for name in names])
+
+    def _command(self, q_ref, dq_ref, ddq_ref) -> None:
+        """Servo command with velocity, damping and inertial feed-forward."""
+        full = self._full
+        full[:] = 0.0
+        full[self._dof_adr] = ddq_ref
+        mujoco.mj_mulM(self.model, self.data, self._mass_times, full)
+        feedforward = ((self._kv + self._servo_damping[self._dof_adr]) * dq_ref
+                       + self._mass_times[self._dof_adr])
+        self.data.ctrl[self._actuators] = q_ref + feedforward / self._kp
+
+    def _apply_hand(self) -> None:
+        """Virtual hand: a spring-damper from tool0 to the hand, mapped to joint torques."""
+        model, data = self.model, self.data
+        pos_hand, rot_hand, vel_hand, _ = self._hand
+        mujoco.mj_jacBody(model, data, self._jacp, self._jacr, self._tool_body)
+        pos = data.xpos[self._tool_body]
+        rot = data.xmat[self._tool_body].reshape(3, 3)
+        vel = self._jacp @ data.qvel
+        omega = self._jacr @ data.qvel
+        k_lin, k_rot = HAND_STIFFNESS
+        d_lin, d_rot = HAND_DAMPING
+        force = k_lin * (pos_hand - pos) + d_lin * (vel_hand - vel)
+        torque = k_rot * Rotation.from_matrix(rot_hand @ rot.T).as_rotvec() - d_rot * omega
+        data.qfrc_applied[:] = self._jacp.T @ force + self._jacr.T @ torque
+
+    def _restore_servos(self) -> None:
+        self.model.actuator_gainprm[:] = self._servo_gainprm
+        self.model.actuator_biasprm[:] = self._servo_biasprm
+        self.model.dof_damping[:] = self._servo_damping
+
+    def _base_pose(self):
+        return (self.data.xpos[self._base_body].copy(),
+                self.data.xmat[self._base_body].reshape(3, 3).copy())
+
+    def _tool0_in_base(self):
+        base_pos, base_rot = self._base_pose()
+        pos = base_rot.T @ (self.data.xpos[self._tool_body] - base_pos)
+        rot = base_rot.T @ self.data.xmat[self._tool_body].reshape(3, 3)
+        return pos, Rotation.from_matrix(rot).as_quat()
+
+
+def build_model(robot: RobotModel, timestep: float = TIMESTEP) -> mujoco.MjModel:
+    """Compile the MuJoCo scene of ``robot`` from its URDF (see the module docstring)."""
+    spec = mujoco.MjSpec.from_string(robot.urdf_text())
+    spec.compiler.fusestatic = False       # keep base_link and tool0 as bodies
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.gravity = [0.0, 0.0, -9.81]
+    large = dict(zip(robot.joint_names, robot.limits.effort >= 100.0))
+    for joint in spec.joints:
+        if joint.name not in large:
+            continue
+        size = 'large' if large[joint.name] else 'wrist'
+        joint.armature = ARMATURE
+        joint.damping = [SERVO_DAMPING[size], 0.0, 0.0]  # linear viscous term only
+        joint.actgravcomp = True
+    for body in spec.bodies:
+        if body.name != 'world':
+            body.gravcomp = 1.0
+    for geom in spec.geoms:
+        geom.contype, geom.conaffinity = _ROBOT, _GROUND
+        geom.rgba = [0.62, 0.66, 0.72, 1.0]
+    world = spec.worldbody
+    world.add_geom(name='floor', type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.05],
+                   rgba=[0.35, 0.38, 0.42, 1.0], contype=_GROUND, conaffinity=_ROBOT)
+    world.add_light(name='key', pos=[1.0, -1.0, 2.5], dir=[-0.4, 0.4, -1.0], castshadow=True)
+    world.add_light(name='fill', pos=[-1.5, 1.0, 2.0], dir=[0.6, -0.4, -1.0],
+                    castshadow=False)
+    world.add_camera(name='overview', pos=[1.4, -1.4, 1.0],
+                     xyaxes=[0.7071, 0.7071, 0.0, -0.25, 0.25, 0.935])
+    effort = dict(zip(robot.joint_names, robot.limits.effort))
+    for name in robot.joint_names:
+        kp, kv = SERVO_GAINS['large' if large[name] else 'wrist']
+        actuator = spec.add_actuator(name=name, target=name,
+                                     trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+        actuator.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+        actuator.gainprm[0] = kp
+        actuator.biasprm[0:3] = [0.0, -kp, -kv]
+        actuator.forcelimited = True
+        actuator.forcerange = [-effort[name], effort[name]]
+    model_probe = spec.compile()
+    qpos = np.zeros(model_probe.nq)
+    for name, angle in zip(robot.joint_names, robot.home):
+        jid = mujoco.mj_name2id(model_probe, mujoco.mjtObj.mjOBJ_JOINT, name)
+        qpos[model_probe.jnt_qposadr[jid]] = angle
+    ctrl = np.array(robot.home, dtype=float)
+    spec.add_key(name='home', qpos=qpos, ctrl=ctrl)
+    return spec.compile()
+
+
+_RENDER_SCRIPT = '''
+import struct, sys, zlib
+import mujoco, numpy as np
+model_file, state_file, out, width, height = sys.argv[1:6]
+model = mujoco.MjModel.from_binary_path(model_file)
+model.vis.global_.offwidth = max(model.vis.global_.offwidth, int(width))
+model.vis.global_.offheight = max(model.vis.global_.offheight, int(height))
+data = mujoco.MjData(model)
+data.qpos[:] = np.load(state_file)
+mujoco.mj_forward(model, data)
+renderer = mujoco.Renderer(model, int(height), int(width))
+renderer.update_scene(data, camera='overview')
+img = renderer.render()
+if img.max() == 0:
+    sys.exit(2)
+raw = b''.join(b'\\x00' + row.tobytes() for row in img)
+def chunk(kind, payload):
+    body = kind + payload
+    return struct.pack('>I', len(payload)) + body + struct.pack('>I', zlib.crc32(body))
+png = (b'\\x89PNG\\r\\n\\x1a\\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', img.shape[1],
+       img.shape[0], 8, 2, 0, 0, 0)) + chunk(b'IDAT', zlib.compress(raw, 6))
+       + chunk(b'IEND', b''))
+with open(out, 'wb') as f:
+    f.write(png)
+'''

@@ -1,0 +1,136 @@
+"""Time parameterisation of a joint path under per-joint velocity and acceleration limits.
+
+A joint path is (T, n) [rad], time-first. :func:`time_parameterize` returns timestamps (T,)
+[s], starting at 0 and strictly increasing, such that the piecewise-linear joint velocities
+between samples stay within ``speed_scale * v_max`` and their finite-difference
+accelerations within ``speed_scale**2 * a_max``, starting and ending at rest.
+
+Method: the path is treated as a curve in joint space with coordinate u (the Euclidean
+length along it). The path speed du/dt at every sample is bounded by the velocity limits
+of the tangent direction, then a forward and a backward pass bound it by the acceleration
+limits (the classic phase-plane sweep, as in time-optimal path parameterisation, with the
+curvature term neglected). Because that term is neglected, a repair loop then stretches the
+two intervals around any sample whose finite-difference acceleration still exceeds a limit
+(slowing down only ever reduces velocities, so the velocity limits stay satisfied).
+``speed_scale`` divides all times, scaling velocities by it and accelerations by its
+square. Spline interpolation through the timed samples (the simulator's trajectory
+follower) is then continuous in position and velocity.
+"""
+import numpy as np
+
+from samlfd_ros.core.validation import as_float_array
+
+from .errors import InvalidInputError
+
+MIN_INTERVAL = 1e-3  # [s], time given to a zero-length step (a repeated sample: a stop)
+
+
+def time_parameterize(q_path, v_max, a_max, speed_scale: float = 1.0,
+                      max_repairs: int = 200) -> np.ndarray:
+    """Timestamps (T,) [s] for the joint path q_path (T, n) under per-joint limits.
+
+    ``v_max`` (n,) [rad/s] and ``a_max`` (n,) [rad/s^2] (scalars broadcast), positive;
+    ``speed_scale`` in (0, 1] scales the motion down (times divided by it).
+    """
+    q_path = as_float_array('q_path', q_path, ndim=2)
+    n_points, n = q_path.shape
+    if n_points < 2:
+        raise InvalidInputError(f'q_path needs at least 2 samples, got shape {q_path.shape}')
+    v_max = _limit('v_max', v_max, n)
+    a_max = _limit('a_max', a_max, n)
+    try:
+        speed_scale = float(speed_scale)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f'speed_scale must be a number, got {speed_scale!r}') from exc
+    if not 0.0 < speed_scale <= 1.0:
+        raise InvalidInputError(f'speed_scale must be in (0, 1], got {speed_scale!r}')
+
+    dq = np.diff(q_path, axis=0)                      # (T-1, n)
+    du = np.linalg.norm(dq, axis=1)                   # (T-1,) segment lengths
+    moving = du > 1e-12
+    tangent = np.zeros_like(dq)
+    tangent[moving] = dq[moving] / du[moving, None]
+    # Path speed bound of each segment from the velocity limits.
+    with np.errstate(divide='ignore'):
+        seg_speed = np.min(np.where(np.abs(tangent) > 0, v_max / np.abs(tangent), np.inf),
+                           axis=1)
+    speed = np.full(n_points, np.inf)
+    speed[:-1] = seg_speed
+    speed[1:] = np.minimum(speed[1:], seg_speed)
+    speed[0] = speed[-1] = 0.0
+    speed[:-1][~moving] = 0.0  # a repeated sample is a stop: rest on both sides of it
+    speed[1:][~moving] = 0.0
+    # Path acceleration bound at each sample from the mean adjacent tangent.
+    sample_tangent = np.zeros((n_points, n))
+    sample_tangent[:-1] += np.abs(tangent)
+    sample_tangent[1:] += np.abs(tangent)
+    sample_tangent[1:-1] *= 0.5
+    with np.errstate(divide='ignore'):
+        accel = np.min(np.where(sample_tangent > 0, a_max / sample_tangent, np.inf), axis=1)
+    accel = np.where(np.isfinite(accel), accel, np.max(a_max))
+    for _ in range(max_repairs):
+        dt = _sweep(speed.copy(), accel, du, moving)
+        times = np.concatenate([[0.0], np.cumsum(dt)])
+        _, acc = joint_rates(q_path, times)
+        ratio = np.max(np.abs(acc) / a_max, axis=1)           # (T,)
+        worst = float(ratio.max())
+        if worst <= 1.0 + 1e-9:
+            break
+        # Where the finite-difference acceleration is too high (the neglected curvature
+        # term, or discretisation), lower the path-speed cap and the path acceleration of
+        # that sample and its neighbours, then sweep again.
+        over = np.maximum(ratio, 1.0) * (1.0 + 1e-3)
+        over[1:] = np.maximum(over[1:], over[:-1])
+        over[:-1] = np.maximum(over[:-1], over[1:])
+        fix = over > 1.0 + 1e-3
+        speed[fix] = np.minimum(speed[fix], _sample_speed(du, dt)[fix] / np.sqrt(over[fix]))
+        accel[fix] = accel[fix] / over[fix]
+    else:
+        raise InvalidInputError(
+            f'q_path could not be timed within the acceleration limits after {max_repairs} '
+            f'repairs (worst ratio {worst:.3g}); resample the path more evenly')
+    return np.concatenate([[0.0], np.cumsum(dt)]) / speed_scale
+
+
+def joint_rates(q_path, times):
+    """Finite differences of a timed joint path, the quantities :func:`time_parameterize`
+    bounds: velocities (T-1, n) [rad/s] between samples and accelerations (T, n) [rad/s^2]
+    at samples, the first and last as from and to rest."""
+    q_path = as_float_array('q_path', q_path, ndim=2)
+    times = as_float_array('times', times, shape=(q_path.shape[0],))
+    dt = np.diff(times)
+    vel = np.diff(q_path, axis=0) / dt[:, None]
+    acc = np.zeros_like(q_path)
+    acc[1:-1] = np.diff(vel, axis=0) / (0.5 * (dt[:-1] + dt[1:]))[:, None]
+    acc[0] = vel[0] / (0.5 * dt[0])
+    acc[-1] = -vel[-1] / (0.5 * dt[-1])
+    return vel, acc
+
+
+def _sweep(speed, accel, du, moving):
+    """Intervals dt (T-1,) from path-speed caps (T,) and path accelerations (T,): a forward
+    pass limits speeding up, a backward pass limits braking."""
+    n_points = speed.shape[0]
+    for k in range(n_points - 1):
+        speed[k + 1] = min(speed[k + 1], np.sqrt(speed[k] ** 2 + 2.0 * accel[k] * du[k]))
+    for k in range(n_points - 2, -1, -1):
+        speed[k] = min(speed[k], np.sqrt(speed[k + 1] ** 2 + 2.0 * accel[k + 1] * du[k]))
+    mean_speed = 0.5 * (speed[:-1] + speed[1:])
+    return np.where(moving, du / np.maximum(mean_speed, 1e-300), MIN_INTERVAL)
+
+
+def _sample_speed(du, dt):
+    """Path speed (T,) at the samples of a timed path: the mean of adjacent intervals."""
+    w = du / dt
+    out = np.zeros(w.shape[0] + 1)
+    out[:-1] += 0.5 * w
+    out[1:] += 0.5 * w
+    return out
+
+
+def _limit(name, value, n):
+    arr = as_float_array(name, np.broadcast_to(np.asarray(value, dtype=float), (n,))
+                         if np.ndim(value) == 0 else value, shape=(n,))
+    if np.any(arr <= 0):
+        raise InvalidInputError(f'{name} must be > 0 for every joint, got {arr}')
+    return arr
