@@ -1,0 +1,541 @@
+"""SAMLfD: similarity-aware multi-representational LfD (Hertel & Ahmadzadeh, ICAR 2021).
+
+For a demonstration X (T, n) and representations r = 1..R:
+
+1. a grid of G candidate initial (or final) points around X's own;
+2. every representation reproduces X from every grid point (G x R trajectories);
+3. one metric scores every reproduction against X: raw values V (G, R);
+4. min-max normalisation over all G x R values gives similarities S in [0, 1],
+   best = 1 (a dissimilarity is flipped): S = (max V - V) / (max V - min V);
+5. the best representation per point; exact and near ties (``tie_rtol`` relative
+   on V) are reported and broken by a documented rule (``tie_break``), never by
+   list order alone; a point is "inconclusive" (the paper's 10 % rule) when the
+   runner-up reaches at least (1 - ``inconclusive_fraction``) of the best's S;
+6. a classifier (sklearn SVC by default, any sklearn classifier accepted) fitted on
+   (point -> best) gives the similarity regions for unseen points;
+7. robust regions (``robust_threshold``): where the best S is below the threshold
+   the point belongs to an explicit class ``NONE`` and :meth:`SAMLfD.reproduce_at`
+   says no representation reaches it;
+8. delta_r = sum over grid points of (S_best - S_r), the accumulated difference
+   between the SAMLfD surface and representation r's.
+
+The fast path (DESIGN.md section 2) builds all reproductions from influence curves
+and evaluates the metric batched; ``fast_path=False`` runs the plain per-point
+loop (every representation's own solver, the metric's pairwise function), which
+the tests use as the oracle.
+"""
+from dataclasses import asdict, dataclass, field, replace
+import json
+import logging
+import time
+from typing import Callable, Dict, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import metrics as metrics_mod
+from .demonstration import Demonstration
+from .errors import InvalidInputError, NotFittedError
+from .grid import Grid, make_grid
+from .representations import create as create_representation
+from .representations import Representation
+from .validation import as_float_array, check_choice
+
+LOG = logging.getLogger(__name__)
+
+NONE = 'none'  # the robust-region class: no representation reaches the threshold
+POINTS_OF_INTEREST = ('start', 'end')
+TIE_BREAKS = ('secondary', 'priority')
+SELECTIONS = ('classifier', 'exact')
+
+
+@dataclass(frozen=True)
+class SAMLfDConfig:
+    """Every setting of a SAMLfD computation (JSON-serialisable via :meth:`to_dict`).
+
+    representations: registry names, in the order results are reported.
+    representation_params: {name: {param: value}} passed to each constructor.
+    metric: registry name of the similarity metric (see ``metrics.available_metrics``).
+    point_of_interest: 'start' (grid of new initial points) or 'end' (new final points).
+    points_per_dim: grid points per dimension (int or one per dimension, >= 2).
+    half_width: grid half-width per dimension; None = curve length / 4.
+    tie_rtol: raw values within this relative tolerance of the best are tied.
+    tie_break: 'secondary' (the tied representation with the better ``tie_metric``
+      wins; if that ties too, ``priority``) or 'priority' (first in ``priority``).
+    tie_metric: the secondary metric for 'secondary'.
+    priority: order for 'priority' and the last resort; empty = ``representations``.
+    inconclusive_fraction: the paper's 10 % rule.
+    robust_threshold: None, or a similarity in (0, 1] below which a point is NONE.
+    classifier: 'svc' (RBF C-support vector classifier on standardised points).
+    classifier_params: keyword arguments of the classifier.
+    selection: which representation :meth:`SAMLfD.reproduce_at` runs: 'classifier'
+      (the region's, as the paper) or 'exact' (the best evaluated at that point).
+    fast_path: use influence curves and batched metrics (False: per-point loop).
+    chunk_size: grid points per batch (bounds memory: chunk x T x n floats).
+    """
+
+    representations: Tuple[str, ...] = ('ja', 'lte', 'dmp')
+    representation_params: Mapping[str, Mapping] = field(default_factory=dict)
+    metric: str = 'frechet'
+    point_of_interest: str = 'start'
+    points_per_dim: Union[int, Tuple[int, ...]] = 9
+    half_width: Union[None, float, Tuple[float, ...]] = None
+    tie_rtol: float = 1e-6
+    tie_break: str = 'secondary'
+    tie_metric: str = 'total-distance'
+    priority: Tuple[str, ...] = ()
+    inconclusive_fraction: float = 0.1
+    robust_threshold: Optional[float] = None
+    classifier: str = 'svc'
+    classifier_params: Mapping = field(
+        default_factory=lambda: {'C': 100.0, 'kernel': 'rbf', 'gamma': 'scale'})
+    selection: str = 'classifier'
+    fast_path: bool = True
+    chunk_size: int = 2048
+
+    def __post_init__(self):
+        reps = tuple(self.representations)
+        if not reps:
+            raise InvalidInputError('representations must name at least one representation')
+        if len(set(reps)) != len(reps):
+            raise InvalidInputError(f'representations has duplicates: {list(reps)}')
+        object.__setattr__(self, 'representations', reps)
+        metrics_mod.get_metric(self.metric)
+        metrics_mod.get_metric(self.tie_metric)
+        check_choice('point_of_interest', self.point_of_interest, POINTS_OF_INTEREST)
+        check_choice('tie_break', self.tie_break, TIE_BREAKS)
+        check_choice('selection', self.selection, SELECTIONS)
+        check_choice('classifier', self.classifier, ('svc',))
+        prio = tuple(self.priority) or reps
+        if sorted(set(prio) & set(reps)) != sorted(reps):
+            raise InvalidInputError(
+                f'priority {list(prio)} must list every representation {list(reps)}')
+        object.__setattr__(self, 'priority', tuple(self.priority))
+        if not 0 <= self.inconclusive_fraction < 1:
+            raise InvalidInputError(
+                f'inconclusive_fraction must be in [0, 1), got {self.inconclusive_fraction}')
+        if self.robust_threshold is not None and not 0 < self.robust_threshold <= 1:
+            raise InvalidInputError(
+                f'robust_threshold must be None or in (0, 1], got {self.robust_threshold}')
+        if not self.tie_rtol >= 0:
+            raise InvalidInputError(f'tie_rtol must be >= 0, got {self.tie_rtol}')
+        if int(self.chunk_size) < 1:
+            raise InvalidInputError(f'chunk_size must be >= 1, got {self.chunk_size}')
+        if isinstance(self.points_per_dim, (list, tuple)):
+            object.__setattr__(self, 'points_per_dim', tuple(int(k) for k in self.points_per_dim))
+        if isinstance(self.half_width, list):
+            object.__setattr__(self, 'half_width', tuple(float(h) for h in self.half_width))
+
+    def to_dict(self) -> dict:
+        """Plain-JSON form (tuples become lists)."""
+        d = asdict(self)
+        d['representation_params'] = {k: dict(v) for k, v in self.representation_params.items()}
+        d['classifier_params'] = dict(self.classifier_params)
+        return json.loads(json.dumps(d))
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> 'SAMLfDConfig':
+        """Inverse of :meth:`to_dict`; unknown keys raise naming the valid ones."""
+        valid = set(cls.__dataclass_fields__)
+        unknown = set(d) - valid
+        if unknown:
+            raise InvalidInputError(
+                f'unknown SAMLfD setting(s) {sorted(unknown)}; valid: {sorted(valid)}')
+        d = dict(d)
+        for key in ('representations', 'priority'):
+            if key in d:
+                d[key] = tuple(d[key])
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class Regions:
+    """The outcome of :meth:`SAMLfD.compute_regions` over a grid of G points, R reps.
+
+    raw: (G, R) metric values; similarity: (G, R) normalised in [0, 1];
+    best: (G,) int, index into ``labels`` (the R representations, then NONE when
+    robust); tied: (G, R) bool, which representations tie with the best;
+    inconclusive: (G,) bool (10 % rule); delta: (R,) accumulated differences;
+    raw_range: (min, max) of raw used for normalisation; timings: seconds.
+    """
+
+    grid: Grid
+    representations: Tuple[str, ...]
+    raw: np.ndarray
+    similarity: np.ndarray
+    best: np.ndarray
+    tied: np.ndarray
+    inconclusive: np.ndarray
+    delta: np.ndarray
+    raw_range: Tuple[float, float]
+    timings: Dict[str, float] = field(default_factory=dict)
+
+    @property
+    def labels(self) -> Tuple[str, ...]:
+        """Class names: the representations, then NONE."""
+        return self.representations + (NONE,)
+
+    @property
+    def best_names(self) -> np.ndarray:
+        """(G,) names of the best representation per point (NONE where below threshold)."""
+        return np.array(self.labels, dtype=object)[self.best]
+
+    @property
+    def best_similarity(self) -> np.ndarray:
+        """(G,) the best similarity at each point (the SAMLfD surface)."""
+        return self.similarity.max(axis=1)
+
+    @property
+    def has_ties(self) -> np.ndarray:
+        """(G,) True where two or more representations tie for best."""
+        return self.tied.sum(axis=1) > 1
+
+    def shares(self) -> Dict[str, float]:
+        """Fraction of the grid won by each label (representations and NONE)."""
+        counts = np.bincount(self.best, minlength=len(self.labels))
+        return {name: float(c) / len(self.best) for name, c in zip(self.labels, counts)}
+
+    def summary(self) -> dict:
+        """A short JSON-able summary: shares, ties, inconclusive share, delta, timings."""
+        return {
+            'grid_points': int(self.grid.n_points),
+            'shares': {k: round(v, 4) for k, v in self.shares().items()},
+            'tied_share': round(float(self.has_ties.mean()), 4),
+            'inconclusive_share': round(float(self.inconclusive.mean()), 4),
+            'delta': {r: round(float(d), 4) for r, d in zip(self.representations, self.delta)},
+            'timings_s': {k: round(v, 4) for k, v in self.timings.items()},
+        }
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """The answer of :meth:`SAMLfD.reproduce_at`.
+
+    trajectory: (T_r, n) the chosen representation's reproduction, or None when no
+    representation reaches the robust threshold (``reachable`` False).
+    representation: the chosen name or None; similarity: its normalised similarity.
+    similarities / raw: every representation evaluated exactly at this point.
+    exact_best: the best by that exact evaluation; region: the classifier's label;
+    classifier_agreed: region == exact_best.
+    """
+
+    trajectory: Optional[np.ndarray]
+    representation: Optional[str]
+    similarity: float
+    similarities: Dict[str, float]
+    raw: Dict[str, float]
+    exact_best: str
+    region: str
+    classifier_agreed: bool
+    reachable: bool
+    inconclusive: bool
+    initial: np.ndarray
+    final: np.ndarray
+    message: str = ''
+
+
+class SAMLfD:
+    """The SAMLfD framework for one demonstration.
+
+    ``demo``: a :class:`Demonstration` or an array (T, n). ``config``: a
+    :class:`SAMLfDConfig`. ``classifier``: optionally any sklearn classifier instance
+    (fit / predict), used instead of ``config.classifier``. ``representations``:
+    optionally pre-built Representation instances (e.g. a user's own class), in which
+    case ``config.representations`` must list their names.
+    """
+
+    def __init__(self, demo, config: Optional[SAMLfDConfig] = None, classifier=None,
+                 representations: Optional[Sequence[Representation]] = None):
+        self.demo = demo if isinstance(demo, Demonstration) else Demonstration(demo)
+        self.config = config or SAMLfDConfig()
+        self._classifier_template = classifier
+        if representations is not None:
+            names = tuple(r.name for r in representations)
+            if sorted(names) != sorted(self.config.representations):
+                raise InvalidInputError(
+                    f'representations {list(names)} do not match config.representations '
+                    f'{list(self.config.representations)}')
+            by_name = {r.name: r for r in representations}
+            self.reps = {name: by_name[name] for name in self.config.representations}
+        else:
+            self.reps = {name: create_representation(
+                name, **dict(self.config.representation_params.get(name, {})))
+                for name in self.config.representations}
+        t0 = time.perf_counter()
+        for rep in self.reps.values():
+            rep.fit(self.demo.positions)
+        self.fit_time = time.perf_counter() - t0
+        self.metric = metrics_mod.get_metric(self.config.metric)
+        self.regions: Optional[Regions] = None
+        self.classifier = None
+
+    # -- the grid ---------------------------------------------------------------------
+    @property
+    def point_of_interest(self) -> np.ndarray:
+        """The demonstration's own endpoint the grid is centred on (n,)."""
+        return self.demo.start if self.config.point_of_interest == 'start' else self.demo.end
+
+    def make_grid(self) -> Grid:
+        """The grid this configuration describes around the point of interest."""
+        return make_grid(self.point_of_interest, self.config.points_per_dim,
+                         self.config.half_width, self.demo.curve_length)
+
+    # -- evaluation -------------------------------------------------------------------
+    def reproduce_batch(self, name: str, points: np.ndarray, other: Optional[np.ndarray] = None):
+        """Reproductions (G, T_r, n) of representation ``name`` from points (G, n).
+
+        ``points`` move the point of interest; ``other`` (G, n) optionally moves the
+        opposite endpoint too (None: it stays at the demonstration's).
+        """
+        poi_start = self.config.point_of_interest == 'start'
+        start, end = (points, other) if poi_start else (other, points)
+        return self.reps[name].reproduce_batch(initial=start, final=end)
+
+    def evaluate(self, name: str, points: np.ndarray, metric=None,
+                 progress: Optional[Callable[[int], None]] = None) -> np.ndarray:
+        """Raw metric values (G,) of representation ``name`` at points (G, n)."""
+        metric = self.metric if metric is None else metric
+        X = self.demo.positions
+        rep = self.reps[name]
+        G = points.shape[0]
+        out = np.empty(G)
+        if not self.config.fast_path:
+            poi_start = self.config.point_of_interest == 'start'
+            for g in range(G):
+                p = points[g]
+                r = rep.reproduce_direct(initial=p) if poi_start else \
+                    rep.reproduce_direct(final=p)
+                out[g] = metric.pairwise(X, r)
+                if progress:
+                    progress(1)
+            return out
+        # Non-linear representations fall back to their own per-point loop inside
+        # reproduce_batch; the metric is batched either way.
+        step = int(self.config.chunk_size)
+        for lo in range(0, G, step):
+            chunk = points[lo:lo + step]
+            out[lo:lo + step] = metric.evaluate(X, self.reproduce_batch(name, chunk))
+            if progress:
+                progress(len(chunk))
+        return out
+
+    def compute_regions(self, progress: Optional[Callable[[int, int], None]] = None) -> Regions:
+        """Evaluate every representation over the grid, label it, fit the classifier.
+
+        progress(done, total) is called as grid evaluations finish (total = G x R).
+        """
+        cfg = self.config
+        grid = self.make_grid()
+        names = cfg.representations
+        G, R = grid.n_points, len(names)
+        timings = {'fit': self.fit_time}
+        done = [0]
+
+        def tick(k):
+            done[0] += k
+            if progress:
+                progress(done[0], G * R)
+
+        raw = np.empty((G, R))
+        for j, name in enumerate(names):
+            t0 = time.perf_counter()
+            raw[:, j] = self.evaluate(name, grid.points, progress=tick)
+            timings[f'evaluate_{name}'] = time.perf_counter() - t0
+        if not np.all(np.isfinite(raw)):
+            bad = np.argwhere(~np.isfinite(raw))[0]
+            raise InvalidInputError(
+                f'metric {cfg.metric!r} returned a non-finite value for {names[bad[1]]} '
+                f'at grid point {grid.points[bad[0]].tolist()}')
+        t0 = time.perf_counter()
+        similarity, raw_range = normalise(raw, self.metric.dissimilarity)
+        best, tied = self._best(grid.points, raw, similarity)
+        inconclusive = inconclusive_mask(similarity, cfg.inconclusive_fraction)
+        if cfg.robust_threshold is not None:
+            best = np.where(similarity.max(axis=1) < cfg.robust_threshold - 1e-12, R, best)
+        delta = (similarity.max(axis=1)[:, None] - similarity).sum(axis=0)
+        timings['label'] = time.perf_counter() - t0
+        self.regions = Regions(grid=grid, representations=names, raw=raw,
+                               similarity=similarity, best=best, tied=tied,
+                               inconclusive=inconclusive, delta=delta,
+                               raw_range=raw_range, timings=timings)
+        t0 = time.perf_counter()
+        self._fit_classifier()
+        timings['classifier'] = time.perf_counter() - t0
+        timings['total'] = sum(v for k, v in timings.items() if k != 'fit') + self.fit_time
+        LOG.info('SAMLfD regions over %d points: %s', G, self.regions.shares())
+        return self.regions
+
+    def _best(self, points, raw, similarity):
+        """Best index (G,) and tie mask (G, R), with ties broken by the configured rule."""
+        cfg = self.config
+        names = cfg.representations
+        best_s = similarity.max(axis=1)
+        best_raw = np.take_along_axis(raw, similarity.argmax(axis=1)[:, None], 1)
+        scale = np.maximum(np.abs(raw), np.abs(best_raw))
+        tied = np.abs(raw - best_raw) <= cfg.tie_rtol * scale + 1e-300
+        tied |= similarity >= best_s[:, None]
+        prio = [names.index(p) for p in (cfg.priority or names)]
+        rank = np.empty(len(names), int)
+        rank[prio] = np.arange(len(names))
+        # Default winner: the tied representation earliest in the priority order.
+        masked_rank = np.where(tied, rank[None, :], len(names))
+        best = masked_rank.argmin(axis=1)
+        multi = np.nonzero(tied.sum(axis=1) > 1)[0]
+        if cfg.tie_break == 'secondary' and len(multi):
+            secondary = metrics_mod.get_metric(cfg.tie_metric)
+            sec = np.full((len(multi), len(names)), np.nan)
+            for j, name in enumerate(names):
+                rows = np.nonzero(tied[multi, j])[0]
+                if len(rows):
+                    sec[rows, j] = self.evaluate(name, points[multi[rows]], metric=secondary)
+            sign = 1.0 if secondary.dissimilarity else -1.0
+            score = np.where(np.isnan(sec), np.inf, sign * sec)
+            top = score.min(axis=1, keepdims=True)
+            still = score <= top + cfg.tie_rtol * np.abs(top)
+            best[multi] = np.where(still, rank[None, :], len(names)).argmin(axis=1)
+        return best, tied
+
+    # -- the classifier ---------------------------------------------------------------
+    def _new_classifier(self):
+        from sklearn.base import clone
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+        from sklearn.svm import SVC
+        if self._classifier_template is not None:
+            return clone(self._classifier_template)
+        return make_pipeline(StandardScaler(), SVC(**dict(self.config.classifier_params)))
+
+    def _fit_classifier(self):
+        labels = self.regions.best
+        classes = np.unique(labels)
+        if len(classes) == 1:
+            self.classifier = _Constant(int(classes[0]))
+        else:
+            self.classifier = self._new_classifier().fit(self.regions.grid.points, labels)
+
+    def predict(self, points) -> np.ndarray:
+        """Region labels (G,) (indices into ``regions.labels``) for points (G, n)."""
+        self._require_regions()
+        pts = as_float_array('points', points, shape=(None, self.demo.n_dims))
+        return np.asarray(self.classifier.predict(pts), dtype=int)
+
+    def predict_names(self, points) -> np.ndarray:
+        """Region names (G,) for points (G, n)."""
+        return np.array(self.regions.labels, dtype=object)[self.predict(points)]
+
+    # -- reproduction -----------------------------------------------------------------
+    def reproduce_at(self, point, other=None) -> Reproduction:
+        """Reproduce from a new point of interest (n,) (and optionally the other endpoint).
+
+        Every representation is evaluated exactly there; the one run is the region's
+        (``selection='classifier'``) or the exact best (``'exact'``). Similarities
+        use the grid's normalisation, clipped to [0, 1] outside its range.
+        """
+        self._require_regions()
+        cfg = self.config
+        n = self.demo.n_dims
+        p = as_float_array('point', point, shape=(n,))
+        q = None if other is None else as_float_array('other', other, shape=(n,))
+        names = cfg.representations
+        trajectories, raw = {}, {}
+        for name in names:
+            traj = self.reproduce_batch(name, p[None, :], None if q is None else q[None, :])[0]
+            trajectories[name] = traj
+            raw[name] = float(self.metric.pairwise(self.demo.positions, traj))
+        lo, hi = self.regions.raw_range
+        sims = {k: float(np.clip(_normalise_values(v, lo, hi, self.metric.dissimilarity), 0, 1))
+                for k, v in raw.items()}
+        svals = np.array([sims[k] for k in names])
+        rvals = np.array([raw[k] for k in names])
+        best_idx, _ = self._best(p[None, :], rvals[None, :], svals[None, :])
+        exact_best = names[int(best_idx[0])]
+        region = self.regions.labels[int(self.predict(p[None, :])[0])]
+        threshold = cfg.robust_threshold
+        chosen = region if cfg.selection == 'classifier' else exact_best
+        if cfg.selection == 'exact' and threshold is not None and \
+                sims[exact_best] < threshold - 1e-12:
+            chosen = NONE
+        if chosen == NONE:
+            message = (f'no representation reaches similarity {threshold} here '
+                       f'(best: {exact_best} with {sims[exact_best]:.3f})')
+            traj, sim = None, float('nan')
+        else:
+            traj, sim = trajectories[chosen], sims[chosen]
+            message = f'{chosen} reproduces with similarity {sim:.3f}'
+        inconclusive = bool(inconclusive_mask(svals[None, :], cfg.inconclusive_fraction)[0])
+        X = self.demo.positions
+        initial = p if cfg.point_of_interest == 'start' else (X[0] if q is None else q)
+        final = p if cfg.point_of_interest == 'end' else (X[-1] if q is None else q)
+        return Reproduction(
+            trajectory=traj, representation=None if chosen == NONE else chosen,
+            similarity=sim, similarities=sims, raw=raw, exact_best=exact_best,
+            region=region, classifier_agreed=(region == exact_best), reachable=chosen != NONE,
+            inconclusive=inconclusive, initial=initial.copy(), final=final.copy(),
+            message=message)
+
+    def _require_regions(self):
+        if self.regions is None:
+            raise NotFittedError('compute_regions() must run before predicting or reproducing')
+
+    # -- persistence ------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write demonstration, configuration and regions to an .npz (no pickle)."""
+        from .io import save_result
+        save_result(self, path)
+
+    @classmethod
+    def load(cls, path) -> 'SAMLfD':
+        """Read a result written by :meth:`save`; the classifier is refitted."""
+        from .io import load_result
+        return load_result(path)
+
+    def with_regions(self, regions: Regions) -> 'SAMLfD':
+        """Install precomputed regions (from a file or a cluster) and fit the classifier."""
+        self.regions = regions
+        self._fit_classifier()
+        return self
+
+
+class _Constant:
+    """A classifier for a grid won everywhere by one label."""
+
+    def __init__(self, label: int):
+        self.label = label
+
+    def predict(self, X):
+        return np.full(len(X), self.label, dtype=int)
+
+
+def normalise(raw: np.ndarray, dissimilarity: bool):
+    """Min-max normalise raw values over all entries: S in [0, 1], best = 1.
+
+    Returns (S, (min, max)). If every value is equal, every S is 1.
+    """
+    lo, hi = float(np.min(raw)), float(np.max(raw))
+    return _normalise_values(raw, lo, hi, dissimilarity), (lo, hi)
+
+
+def _normalise_values(values, lo, hi, dissimilarity):
+    values = np.asarray(values, dtype=float)
+    if hi - lo <= 1e-300:
+        return np.ones_like(values)
+    return (hi - values) / (hi - lo) if dissimilarity else (values - lo) / (hi - lo)
+
+
+def inconclusive_mask(similarity: np.ndarray, fraction: float) -> np.ndarray:
+    """(G,) True where the runner-up reaches (1 - fraction) of the best similarity.
+
+    With one representation nothing is inconclusive. A tie is inconclusive.
+    """
+    if similarity.shape[1] < 2:
+        return np.zeros(similarity.shape[0], dtype=bool)
+    top2 = -np.sort(-similarity, axis=1)[:, :2]
+    return top2[:, 1] >= (1.0 - fraction) * top2[:, 0]
+
+
+def run(demo, config: Optional[SAMLfDConfig] = None, **overrides) -> SAMLfD:
+    """Fit SAMLfD to ``demo`` and compute its regions (``overrides`` update the config)."""
+    config = replace(config or SAMLfDConfig(), **overrides) if overrides else \
+        (config or SAMLfDConfig())
+    s = SAMLfD(demo, config)
+    s.compute_regions()
+    return s
