@@ -1,0 +1,422 @@
+"""Compiled (numba) kernels behind the batched metrics in :mod:`samlfd_ros.core.metrics`.
+
+Every kernel takes one demonstration ``a`` (T, n) and a batch of reproductions
+``bs`` (G, T_r, n), float64 and C-contiguous, already validated by the caller,
+and returns a (G,) array.  The outer loop over G runs in parallel (``prange``);
+each pair uses O(T + T_r) memory.  The plain numpy/scipy functions in
+``metrics.py`` are the reference path these kernels are tested against.
+
+Fréchet and DTW prune their dynamic programme with an exact upper bound: the
+value of one admissible coupling (a greedy monotone path and the index-diagonal
+staircase, the better of the two).  Cell values only grow along a path (``max``
+for Fréchet, adding a non-negative cost for DTW, both monotone under rounding),
+so a cell whose value exceeds the bound cannot lie on an optimal path and is
+treated as unreachable; each row is then scanned only over its reachable band.
+The result is bit-for-bit that of the unpruned programme.
+"""
+import numpy as np
+from numba import njit, prange
+
+_INF = np.inf
+
+
+@njit(cache=True, fastmath=False, inline='always')
+def _sqdist(a, i, b, j):
+    """Squared Euclidean distance between a[i] and b[j]."""
+    s = 0.0
+    for k in range(a.shape[1]):
+        d = a[i, k] - b[j, k]
+        s += d * d
+    return s
+
+
+@njit(cache=True, fastmath=False)
+def _staircase_j(i, t, m):
+    """Column of the index-diagonal coupling at row i (0 .. m-1, monotone in i)."""
+    if t == 1:
+        return m - 1
+    return (i * (m - 1)) // (t - 1)
+
+
+@njit(cache=True, fastmath=False)
+def _frechet_bound(a, b):
+    """Squared Fréchet value of the better of two admissible couplings (an upper bound)."""
+    t = a.shape[0]
+    m = b.shape[0]
+    # greedy: from (0, 0) always take the cheapest admissible step
+    i = 0
+    j = 0
+    greedy = _sqdist(a, 0, b, 0)
+    while i < t - 1 or j < m - 1:
+        if i == t - 1:
+            j += 1
+        elif j == m - 1:
+            i += 1
+        else:
+            c_d = _sqdist(a, i + 1, b, j + 1)
+            c_i = _sqdist(a, i + 1, b, j)
+            c_j = _sqdist(a, i, b, j + 1)
+            if c_d <= c_i and c_d <= c_j:
+                i += 1
+                j += 1
+            elif c_i <= c_j:
+                i += 1
+            else:
+                j += 1
+        c = _sqdist(a, i, b, j)
+        if c > greedy:
+            greedy = c
+    # staircase: row i covers columns staircase_j(i-1) .. staircase_j(i)
+    stair = 0.0
+    jprev = 0
+    for i in range(t):
+        jcur = _staircase_j(i, t, m)
+        for j in range(jprev, jcur + 1):
+            c = _sqdist(a, i, b, j)
+            if c > stair:
+                stair = c
+        jprev = jcur
+    return greedy if greedy < stair else stair
+
+
+@njit(cache=True, fastmath=False)
+def _dtw_bound(a, b):
+    """DTW cost (sum of Euclidean distances) of the better of two admissible paths."""
+    t = a.shape[0]
+    m = b.shape[0]
+    i = 0
+    j = 0
+    greedy = np.sqrt(_sqdist(a, 0, b, 0))
+    while i < t - 1 or j < m - 1:
+        if i == t - 1:
+            j += 1
+        elif j == m - 1:
+            i += 1
+        else:
+            c_d = _sqdist(a, i + 1, b, j + 1)
+            c_i = _sqdist(a, i + 1, b, j)
+            c_j = _sqdist(a, i, b, j + 1)
+            if c_d <= c_i and c_d <= c_j:
+                i += 1
+                j += 1
+            elif c_i <= c_j:
+                i += 1
+            else:
+                j += 1
+        # same summation order as the programme along this path: d = c + previous
+        greedy = np.sqrt(_sqdist(a, i, b, j)) + greedy
+    stair = 0.0
+    jprev = 0
+    first = True
+    for i in range(t):
+        jcur = _staircase_j(i, t, m)
+        for j in range(jprev, jcur + 1):
+            c = np.sqrt(_sqdist(a, i, b, j))
+            if first:
+                stair = c
+                first = False
+            else:
+                stair = c + stair
+        jprev = jcur
+    return greedy if greedy < stair else stair
+
+
+@njit(cache=True, fastmath=False)
+def _banded_dp(a, b, row, use_max, bound):
+    """Run the Fréchet (use_max) or DTW programme on the band of cells with value <= bound.
+
+    Fréchet works on squared distances, DTW on distances.  ``row`` (T_r,) is
+    scratch.  Returns the value of the last cell, or inf if the bound was
+    not admissible (cannot happen for the bounds above; the caller then
+    reruns without pruning).
+    """
+    t = a.shape[0]
+    m = b.shape[0]
+    # row 0
+    acc = 0.0
+    hi = -1
+    for j in range(m):
+        c = _sqdist(a, 0, b, j)
+        if use_max:
+            acc = c if c > acc else acc
+        else:
+            acc = np.sqrt(c) + acc
+        if acc > bound:
+            break
+        row[j] = acc
+        hi = j
+    if hi < 0:
+        return _INF
+    lo = 0
+    for i in range(1, t):
+        new_lo = -1
+        new_hi = -1
+        left = _INF
+        diag = _INF
+        j = lo
+        while j < m:
+            if j > hi:
+                if left == _INF:
+                    break
+                up = _INF
+            else:
+                up = row[j]
+            # up and diag come from the previous row; only left is on the dependency chain
+            mn = up if up < diag else diag
+            mn = mn if mn < left else left
+            if mn == _INF:
+                v = _INF
+            else:
+                c = _sqdist(a, i, b, j)
+                if use_max:
+                    v = mn if mn > c else c
+                else:
+                    v = np.sqrt(c) + mn
+                if v > bound:
+                    v = _INF
+            diag = up
+            row[j] = v
+            left = v
+            if v != _INF:
+                if new_lo < 0:
+                    new_lo = j
+                new_hi = j
+            j += 1
+        if new_lo < 0:
+            return _INF
+        lo = new_lo
+        hi = new_hi
+    if hi != m - 1:
+        return _INF
+    return row[m - 1]
+
+
+@njit(cache=True, fastmath=False)
+def _dp_pair(a, b, row, use_max):
+    bound = _frechet_bound(a, b) if use_max else _dtw_bound(a, b)
+    v = _banded_dp(a, b, row, use_max, bound)
+    if v == _INF:
+        v = _banded_dp(a, b, row, use_max, _INF)
+    return v
+
+
+@njit(parallel=True, cache=True, fastmath=False)
+def frechet_batch(a, bs):
+    """Discrete Fréchet distance (Eiter & Mannila 1994) of a (T, n) to each bs[g] (T_r, n)."""
+    n_g = bs.shape[0]
+    out = np.empty(n_g)
+    for g in prange(n_g):
+        row = np.empty(bs.shape[1])
+        out[g] = np.sqrt(_dp_pair(a, bs[g], row, True))
+    return out
+
+
+@njit(parallel=True, cache=True, fastmath=False)
+def dtw_batch(a, bs):
+    """DTW distance (Euclidean local cost, summed along the optimal path) of a to each bs[g]."""
+    n_g = bs.shape[0]
+    out = np.empty(n_g)
+    for g in prange(n_g):
+        row = np.empty(bs.shape[1])
+        out[g] = _dp_pair(a, bs[g], row, False)
+    return out
+
+
+@njit(cache=True, fastmath=False)
+def _directed_sq(a, b, order):
+    """Squared directed Hausdorff distance max_i min_j |a_i - b_j|^2.
+
+    Rows of ``a`` are visited in ``order`` (a fixed random permutation, so the
+    running maximum grows early); each row's scan starts at its index-time
+    counterpart in ``b`` and widens outward, and stops as soon as a point
+    closer than the running maximum is found (that row cannot raise it).
+    """
+    t = a.shape[0]
+    m = b.shape[0]
+    cmax = 0.0
+    for k in range(t):
+        i = order[k]
+        j0 = _staircase_j(i, t, m)
+        cmin = _INF
+        lo = j0
+        hi = j0 + 1
+        while lo >= 0 or hi < m:
+            if lo >= 0:
+                d = _sqdist(a, i, b, lo)
+                lo -= 1
+                if d < cmin:
+                    cmin = d
+                    if d < cmax:
+                        break
+            if hi < m:
+                d = _sqdist(a, i, b, hi)
+                hi += 1
+                if d < cmin:
+                    cmin = d
+                    if d < cmax:
+                        break
+        if cmin > cmax and cmin != _INF:
+            cmax = cmin
+    return cmax
+
+
+@njit(parallel=True, cache=True, fastmath=False)
+def hausdorff_batch(a, bs, order_a, order_b, symmetric):
+    """Directed (a to bs[g]) or symmetric Hausdorff distance for each g."""
+    n_g = bs.shape[0]
+    out = np.empty(n_g)
+    for g in prange(n_g):
+        d = _directed_sq(a, bs[g], order_a)
+        if symmetric:
+            r = _directed_sq(bs[g], a, order_b)
+            d = r if r > d else d
+        out[g] = np.sqrt(d)
+    return out
+
+
+@njit(cache=True, fastmath=False, inline='always')
+def _interp_row(xq, xp, fp, out):
+    """np.interp of every column of fp (P, n) at sorted queries xq (Q,) into out (Q, n)."""
+    n_p = xp.shape[0]
+    j = 0
+    for q in range(xq.shape[0]):
+        x = xq[q]
+        if x >= xp[n_p - 1]:
+            for k in range(fp.shape[1]):
+                out[q, k] = fp[n_p - 1, k]
+        elif x < xp[0]:
+            for k in range(fp.shape[1]):
+                out[q, k] = fp[0, k]
+        else:
+            if x < xp[j]:
+                j = 0
+            while j < n_p - 2 and xp[j + 1] <= x:
+                j += 1
+            h = xp[j + 1] - xp[j]
+            for k in range(fp.shape[1]):
+                slope = (fp[j + 1, k] - fp[j, k]) / h
+                out[q, k] = slope * (x - xp[j]) + fp[j, k]
+
+
+@njit(parallel=True, cache=True, fastmath=False)
+def interp_batch(xq, xp, fp):
+    """Batched np.interp: xq (G, Q) sorted per row, xp (G, P) non-decreasing, fp (G, P, n)."""
+    n_g = xq.shape[0]
+    out = np.empty((n_g, xq.shape[1], fp.shape[2]))
+    for g in prange(n_g):
+        _interp_row(xq[g], xp[g], fp[g], out[g])
+    return out
+
+
+@njit(cache=True, fastmath=False)
+def _upsample_one(curve, n_out, out):
+    """Insert segment midpoints, always into the (first) longest segment, until n_out points."""
+    m = curve.shape[0]
+    n = curve.shape[1]
+    seg = np.empty(n_out - 1)
+    for i in range(m):
+        for k in range(n):
+            out[i, k] = curve[i, k]
+    for i in range(m - 1):
+        seg[i] = np.sqrt(_sqdist(out, i, out, i + 1))
+    count = m
+    while count < n_out:
+        best = 0
+        for i in range(1, count - 1):
+            if seg[i] > seg[best]:
+                best = i
+        for i in range(count, best + 1, -1):
+            for k in range(n):
+                out[i, k] = out[i - 1, k]
+        for i in range(count - 1, best + 1, -1):
+            seg[i] = seg[i - 1]
+        for k in range(n):
+            out[best + 1, k] = 0.5 * (out[best, k] + out[best + 2, k])
+        seg[best] = np.sqrt(_sqdist(out, best, out, best + 1))
+        seg[best + 1] = np.sqrt(_sqdist(out, best + 1, out, best + 2))
+        count += 1
+
+
+@njit(parallel=True, cache=True, fastmath=False)
+def upsample_batch(bs, n_out):
+    """Upsample every bs[g] (T_r, n) to n_out points by longest-segment midpoint insertion."""
+    n_g = bs.shape[0]
+    out = np.empty((n_g, n_out, bs.shape[2]))
+    for g in prange(n_g):
+        _upsample_one(bs[g], n_out, out[g])
+    return out
+
+
+@njit(cache=True, fastmath=False)
+def _pcm_pair(c1, s1, c2, s2, max_offset, n_off, work):
+    """Minimum over offsets of the PCM sum for curve c1 (cum. length s1) against c2 (s2)."""
+    t = c1.shape[0]
+    best = _INF
+    for o in range(n_off):
+        if o == n_off - 1:
+            off = max_offset
+        else:
+            off = o * (max_offset / (n_off - 1)) if n_off > 1 else 0.0
+        for i in range(t):
+            work[i] = s1[i] + off
+        # work (t,) -> interpolated points of c2, then distances to c1
+        total = 0.0
+        d_prev = 0.0
+        j = 0
+        n_p = s2.shape[0]
+        for i in range(t):
+            x = work[i]
+            dist2 = 0.0
+            if x >= s2[n_p - 1]:
+                for k in range(c1.shape[1]):
+                    e = c1[i, k] - c2[n_p - 1, k]
+                    dist2 += e * e
+            elif x < s2[0]:
+                for k in range(c1.shape[1]):
+                    e = c1[i, k] - c2[0, k]
+                    dist2 += e * e
+            else:
+                while j < n_p - 2 and s2[j + 1] <= x:
+                    j += 1
+                h = s2[j + 1] - s2[j]
+                for k in range(c1.shape[1]):
+                    slope = (c2[j + 1, k] - c2[j, k]) / h
+                    e = c1[i, k] - (slope * (x - s2[j]) + c2[j, k])
+                    dist2 += e * e
+            d = np.sqrt(dist2)
+            if i > 0:
+                # weighted by the cumulative length, as similaritymeasures.pcm does
+                total += 0.5 * (d_prev + d) * s1[i]
+            d_prev = d
+        if total < best:
+            best = total
+    return best
+
+
+@njit(parallel=True, cache=True, fastmath=False)
+def pcm_batch(e, se, le, cs, scs, lcs, n_offsets):
+    """PCM of a normalised demo e (T, n) with cumulative length se (T,) and total le.
+
+    cs (G, T_r, n) are the reproductions normalised with the demo's ranges,
+    scs (G, T_r) their normalised cumulative lengths and lcs (G,) their totals.
+    """
+    n_g = cs.shape[0]
+    out = np.empty(n_g)
+    for g in prange(n_g):
+        lc = lcs[g]
+        if lc > le:
+            c1 = cs[g]
+            s1 = scs[g]
+            c2 = e
+            s2 = se
+            max_off = lc - le
+        else:
+            c1 = e
+            s1 = se
+            c2 = cs[g]
+            s2 = scs[g]
+            max_off = le - lc
+        n_off = 1 if max_off == 0.0 else n_offsets
+        work = np.empty(c1.shape[0])
+        out[g] = _pcm_pair(c1, s1, c2, s2, max_off, n_off, work)
+    return out
