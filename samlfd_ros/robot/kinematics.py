@@ -173,8 +173,8 @@ def ik(robot: RobotModel, position, quat_xyzw, q_seed, *, position_tol: float = 
     [rad]. Damped least squares on SE(3) has local minima (typically the position reached
     with the wrist half a turn off), so up to ``restarts`` further attempts start from
     uniformly random joint angles (generator seeded with ``rng_seed``); ``iterations``
-    counts all attempts. An unreachable pose is not an exception: ``success`` is False and ``message``
-    says why (``raise_if_failed()`` turns that into :class:`UnreachableError`).
+    counts all attempts. An unreachable pose is not an exception: ``success`` is False
+    and ``message`` says why (``raise_if_failed()`` turns that into :class:`UnreachableError`).
     """
     target = pose_to_se3(position, quat_xyzw)
     seed = joint_vector('q_seed', q_seed, robot)

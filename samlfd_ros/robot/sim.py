@@ -29,7 +29,7 @@ import subprocess
 import sys
 import tempfile
 import time as walltime
-from typing import Optional, Sequence, Union
+from typing import Sequence, Union
 
 import mujoco
 import numpy as np

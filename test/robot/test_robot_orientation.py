@@ -1,0 +1,92 @@
+"""Tests of samlfd_ros.robot.orientation (quaternions x, y, z, w); oracle: scipy's Slerp."""
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation, Slerp
+
+from samlfd_ros.robot.errors import InvalidInputError
+from samlfd_ros.robot.orientation import (continuous_signs, keep_demo_profile,
+                                          normalized_arc_length, slerp, slerp_along_path)
+
+
+def uneven_path(n_points=200, seed=0):
+    """A 3-D curve sampled unevenly (dense at the start), so index != arc length."""
+    u = np.sort(np.random.default_rng(seed).uniform(0, 1, n_points)) ** 2
+    u[0], u[-1] = 0.0, 1.0
+    return np.c_[np.cos(3 * u), np.sin(3 * u), 0.3 * u]
+
+
+def angle(q_a, q_b):
+    return (Rotation.from_quat(q_a).inv() * Rotation.from_quat(q_b)).magnitude()
+
+
+def test_arc_length_is_normalised_and_monotone():
+    """s starts at 0, ends at 1, grows with distance; a still path falls back to the index."""
+    s = normalized_arc_length(uneven_path())
+    assert s[0] == 0.0 and s[-1] == 1.0 and np.all(np.diff(s) >= 0)
+    np.testing.assert_allclose(normalized_arc_length(np.zeros((5, 3))), np.linspace(0, 1, 5))
+
+
+def test_slerp_matches_scipy():
+    """Our slerp equals scipy's Slerp between the same rotations (1e-12)."""
+    q0 = Rotation.from_euler('xyz', [0.3, -1.0, 2.0]).as_quat()
+    q1 = Rotation.from_euler('xyz', [-2.0, 0.4, 0.1]).as_quat()
+    s = np.linspace(0, 1, 33)
+    ours = Rotation.from_quat(slerp(q0, q1, s))
+    ref = Slerp([0, 1], Rotation.from_quat([q0, q1]))(s)
+    assert np.max((ours.inv() * ref).magnitude()) < 1e-12
+
+
+def test_slerp_along_path_turns_uniformly_in_arc_length():
+    """The angle from q_start grows as s * total angle, s = normalised arc length (1e-9),
+    the path ends exactly at q_end, and the shorter arc is taken for -q_end."""
+    positions = uneven_path()
+    q0 = Rotation.from_euler('z', 0.2).as_quat()
+    q1 = Rotation.from_euler('zyx', [1.5, 0.5, -0.3]).as_quat()
+    quats = slerp_along_path(positions, q0, -q1)
+    s = normalized_arc_length(positions)
+    total = angle(q0, q1)
+    np.testing.assert_allclose(angle(np.tile(q0, (len(s), 1)), quats), s * total, atol=1e-9)
+    assert angle(quats[-1], q1) < 1e-9
+    np.testing.assert_allclose(np.linalg.norm(quats, axis=1), 1.0)
+
+
+def test_keep_demo_profile_without_anchors_returns_the_demo():
+    """With no new start or end the demonstration's orientations come back unchanged."""
+    demo = Rotation.from_rotvec(np.outer(np.linspace(0, 1, 50), [0.5, 1.0, -0.2])).as_quat()
+    out = keep_demo_profile(demo)
+    assert np.max(angle(out, demo)) < 1e-12
+
+
+def test_keep_demo_profile_reanchors_start_and_end():
+    """A new start rotates the whole profile rigidly (relative rotations kept, 1e-9); a new
+    end as well is hit exactly, the correction growing with arc length."""
+    positions = uneven_path(60)
+    demo = Rotation.from_rotvec(np.outer(np.linspace(0, 1, 60) ** 2, [0.5, 1.0, -0.2]))
+    q_start = Rotation.from_euler('x', 0.7).as_quat()
+    rigid = Rotation.from_quat(keep_demo_profile(demo.as_quat(), positions, q_start=q_start))
+    relative_out = rigid[0].inv() * rigid
+    relative_demo = demo[0].inv() * demo
+    assert np.max((relative_out.inv() * relative_demo).magnitude()) < 1e-9
+    q_end = Rotation.from_euler('y', -0.4).as_quat()
+    both = keep_demo_profile(demo.as_quat(), positions, q_start=q_start, q_end=q_end)
+    assert angle(both[0], q_start) < 1e-9 and angle(both[-1], q_end) < 1e-9
+    assert np.all(np.einsum('ij,ij->i', both[:-1], both[1:]) > 0)
+
+
+def test_continuous_signs_removes_sign_jumps():
+    """Flipping every other quaternion is undone: consecutive dot products become >= 0."""
+    quats = Rotation.from_rotvec(np.outer(np.linspace(0, 2, 20), [0, 0, 1])).as_quat()
+    flipped = quats * np.where(np.arange(20) % 2, -1.0, 1.0)[:, None]
+    np.testing.assert_allclose(continuous_signs(flipped), quats, atol=1e-15)
+
+
+@pytest.mark.parametrize('call', [
+    lambda: slerp_along_path(np.zeros((1, 3)), [0, 0, 0, 1], [0, 0, 0, 1]),
+    lambda: slerp_along_path(np.zeros((4, 3)), [0, 0, 0, 0], [0, 0, 0, 1]),
+    lambda: slerp_along_path(np.full((4, 3), np.nan), [0, 0, 0, 1], [0, 0, 0, 1]),
+    lambda: keep_demo_profile(np.tile([0, 0, 0, 1.0], (5, 1)), positions=np.zeros((4, 3))),
+])
+def test_bad_input_raises(call):
+    """Too short paths, zero quaternions, NaN and mismatched lengths are rejected."""
+    with pytest.raises(InvalidInputError):
+        call()

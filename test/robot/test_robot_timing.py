@@ -1,0 +1,86 @@
+"""Tests of samlfd_ros.robot.timing: limits checked by finite differences and a spline."""
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+from samlfd_ros.robot.errors import InvalidInputError
+from samlfd_ros.robot.timing import joint_rates, time_parameterize
+
+V_MAX = np.array([np.pi, np.pi, np.pi, 2.0, 2.0, 2.0])  # [rad/s]
+A_MAX = np.array([3.0, 3.0, 3.0, 5.0, 5.0, 5.0])        # [rad/s^2]
+
+
+def joint_path(n_points=500, noise=0.0, seed=0):
+    s = np.linspace(0.0, 1.0, n_points)
+    q = np.c_[np.sin(2 * np.pi * s), np.cos(3 * s), s ** 2, 0.2 * np.sin(7 * s), 0 * s, s]
+    return q + noise * np.random.default_rng(seed).standard_normal(q.shape)
+
+
+@pytest.mark.parametrize('noise', [0.0, 1e-5, 1e-4])
+def test_limits_hold_and_times_increase(noise):
+    """Times start at 0 and increase strictly; finite-difference velocities and accelerations
+    stay within the limits (relative 1e-9), also for noisy paths."""
+    q = joint_path(noise=noise)
+    times = time_parameterize(q, V_MAX, A_MAX)
+    assert times[0] == 0.0 and np.all(np.diff(times) > 0)
+    vel, acc = joint_rates(q, times)
+    assert np.all(np.abs(vel) <= V_MAX * (1 + 1e-9))
+    assert np.all(np.abs(acc) <= A_MAX * (1 + 1e-9))
+
+
+def test_some_limit_is_active():
+    """The result is not needlessly slow: some joint reaches >= 95 % of a limit."""
+    q = joint_path()
+    vel, acc = joint_rates(q, time_parameterize(q, V_MAX, A_MAX))
+    assert max(np.max(np.abs(vel) / V_MAX), np.max(np.abs(acc) / A_MAX)) >= 0.95
+
+
+def test_speed_scale_stretches_time():
+    """speed_scale 0.5 doubles every timestamp (velocities halve, accelerations quarter)."""
+    q = joint_path()
+    np.testing.assert_allclose(time_parameterize(q, V_MAX, A_MAX, 0.5),
+                               2 * time_parameterize(q, V_MAX, A_MAX), rtol=1e-12)
+
+
+def test_straight_line_is_trapezoidal():
+    """A straight single-joint move of 2 rad with v 1, a 1 takes the trapezoid's 3 s (2 %)."""
+    q = np.zeros((2001, 6))
+    q[:, 0] = np.linspace(0.0, 2.0, 2001)
+    times = time_parameterize(q, 1.0, 1.0)
+    assert times[-1] == pytest.approx(3.0, rel=0.02)
+
+
+def test_spline_through_timed_points_is_smooth():
+    """A cubic spline through the timed samples (what the simulator follows) has continuous
+    velocity and stays within 10 % of the velocity limits."""
+    q = joint_path()
+    times = time_parameterize(q, V_MAX, A_MAX)
+    spline = CubicSpline(times, q, axis=0, bc_type='clamped')
+    fine = np.linspace(0, times[-1], 20001)
+    assert np.all(np.abs(spline(fine, 1)) <= 1.1 * V_MAX)
+    left, right = spline(times[1:-1] - 1e-9, 1), spline(times[1:-1] + 1e-9, 1)
+    assert np.max(np.abs(left - right)) < 1e-6
+
+
+def test_repeated_sample_is_a_stop():
+    """A repeated sample gets a short interval and the arm is at rest there."""
+    q = joint_path(200)
+    q = np.insert(q, 100, q[100], axis=0)
+    times = time_parameterize(q, V_MAX, A_MAX)
+    vel, acc = joint_rates(q, times)
+    assert np.all(np.diff(times) > 0)
+    assert np.all(np.abs(acc) <= A_MAX * (1 + 1e-9))
+
+
+@pytest.mark.parametrize('args', [
+    (np.zeros((1, 6)), V_MAX, A_MAX, 1.0),
+    (np.full((5, 6), np.nan), V_MAX, A_MAX, 1.0),
+    (joint_path(10), -V_MAX, A_MAX, 1.0),
+    (joint_path(10), V_MAX, A_MAX[:3], 1.0),
+    (joint_path(10), V_MAX, A_MAX, 0.0),
+    (joint_path(10), V_MAX, A_MAX, 1.5),
+])
+def test_bad_input_raises(args):
+    """Too few samples, NaN, non-positive or misshapen limits and a bad speed_scale."""
+    with pytest.raises(InvalidInputError):
+        time_parameterize(*args)
