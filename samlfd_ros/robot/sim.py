@@ -51,6 +51,7 @@ SERVO_DAMPING = {'large': 1.0, 'wrist': 0.2}       # [N m s/rad], joint friction
 FREEDRIVE_DAMPING = {'large': 2.0, 'wrist': 0.3}   # [N m s/rad], what a guided arm feels
 HAND_STIFFNESS = (1500.0, 30.0)   # virtual hand: [N/m], [N m/rad]
 HAND_DAMPING = (80.0, 1.0)        # virtual hand: [N s/m], [N m s/rad], relative to the hand
+HAND_MAX_SPEED = 1.0              # [m/s], cap on the hand speed estimated from its targets
 
 _GROUND, _ROBOT = 1, 2  # contact bits: the robot touches the floor, not itself
 
@@ -131,7 +132,8 @@ class Simulator:
         self.data.qvel[:] = 0.0
         self._restore_servos()
         self._freedrive = False
-        self._hand = None  # (pos_world (3,), rot_world (3, 3), vel_world (3,), time)
+        # (pos_world (3,), rot_world (3, 3), vel_world (3,), time set, update interval)
+        self._hand = None
         self._reference = _Reference(0.0, q.copy())
         self.data.ctrl[self._actuators] = q
         mujoco.mj_forward(self.model, self.data)
@@ -298,7 +300,8 @@ class Simulator:
         (default orientation: tool0's current one); ``pos=None`` lets go of the arm.
 
         The hand's velocity is estimated from its previous target and the simulation time
-        since, so the spring-damper pulls relative to a moving hand.
+        since (capped at HAND_MAX_SPEED), so the spring-damper pulls relative to a moving
+        hand; a hand not updated for longer than its last update interval is still.
         """
         if pos is None:
             self._hand = None
@@ -311,10 +314,14 @@ class Simulator:
         pos_world = base_pos + base_rot @ pos
         rot_world = base_rot @ Rotation.from_quat(quat).as_matrix()
         now = float(self.data.time)
-        vel_world = np.zeros(3)
+        vel_world, interval = np.zeros(3), 0.0
         if self._hand is not None and now > self._hand[3]:
-            vel_world = (pos_world - self._hand[0]) / (now - self._hand[3])
-        self._hand = (pos_world, rot_world, vel_world, now)
+            interval = now - self._hand[3]
+            vel_world = (pos_world - self._hand[0]) / interval
+            speed = np.linalg.norm(vel_world)
+            if speed > HAND_MAX_SPEED:
+                vel_world *= HAND_MAX_SPEED / speed
+        self._hand = (pos_world, rot_world, vel_world, now, interval)
 
     # --------------------------------------------------------------- rendering
     def snapshot(self, path, width: int = 640, height: int = 480) -> bool:
@@ -371,7 +378,9 @@ class Simulator:
     def _apply_hand(self) -> None:
         """Virtual hand: a spring-damper from tool0 to the hand, mapped to joint torques."""
         model, data = self.model, self.data
-        pos_hand, rot_hand, vel_hand, _ = self._hand
+        pos_hand, rot_hand, vel_hand, set_at, interval = self._hand
+        if data.time > set_at + interval + 0.5 * self.timestep:
+            vel_hand = np.zeros(3)  # not updated for a whole interval: the hand is still
         mujoco.mj_jacBody(model, data, self._jacp, self._jacr, self._tool_body)
         pos = data.xpos[self._tool_body]
         rot = data.xmat[self._tool_body].reshape(3, 3)

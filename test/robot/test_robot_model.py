@@ -67,3 +67,16 @@ def test_pinocchio_reads_the_urdf_tool_frame():
     frame = robot.pin_model.frames[robot.tool_frame_id]
     assert robot.pin_model.names[frame.parentJoint] == 'wrist_3_joint'
     assert isinstance(frame.placement, pin.SE3)
+
+
+def test_robot_package_never_imports_rclpy():
+    """samlfd_ros.robot imports in a process where rclpy cannot be imported."""
+    import subprocess
+    import sys
+    code = ('import sys; sys.modules["rclpy"] = None\n'
+            'import samlfd_ros.robot.model, samlfd_ros.robot.kinematics\n'
+            'import samlfd_ros.robot.orientation, samlfd_ros.robot.timing\n'
+            'import samlfd_ros.robot.sim\n'
+            'assert not any(m.startswith("rclpy") and sys.modules[m] for m in sys.modules)\n')
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
