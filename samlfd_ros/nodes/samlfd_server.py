@@ -1,0 +1,555 @@
+"""samlfd_server: learn a demonstration, compute similarity regions, answer reproductions.
+
+A thin adapter around samlfd_ros.core.framework.SAMLfD (DESIGN.md section 4):
+
+    /samlfd/demonstration (nav_msgs/Path, latched) or the demo_bag parameter
+        -> Demonstration (resampled to n_samples when longer) -> SAMLfD
+    ~/compute_regions (std_srvs/Trigger)   regions over the grid; message = JSON summary
+    ~/reproduce (nav_msgs/GetPlan)          plan from a new start (and/or end) point
+    /samlfd/regions (visualization_msgs/MarkerArray, latched)   grid coloured by winner
+    /samlfd/reproduction (nav_msgs/Path, latched)               the last plan
+    /samlfd/reproduction_info (diagnostic_msgs/DiagnosticStatus) why that plan, or why none
+
+GetPlan semantics: request.start is the new initial point, request.goal the new end
+point. Which one is read follows point_of_interest ('start', 'end' or 'both'); the
+other is ignored, because ROS 2 fills an omitted pose with defaults (all zeros) that
+look like a real pose. An empty frame_id means frame_id (base_link); any other frame is
+refused. With 'both' the regions are computed over new start points (the core grids one
+endpoint) and the goal moves the end of every reproduction as well.
+
+Threading: regions are computed in their own mutually exclusive callback group (the
+compute_regions service and the demonstration subscription) while ~/reproduce has its
+own group, so with a MultiThreadedExecutor reproduce keeps answering on the last
+regions. A compute builds a new SAMLfD and swaps it in under a lock when done; a
+reproduction reads one consistent snapshot. Grid and metric parameters are read when
+a compute starts, so a change takes effect at the next compute_regions.
+
+Positions are (T, 3) [m] in frame_id, time-first; quaternions x, y, z, w.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import json
+import sys
+import threading
+import time
+import traceback
+from typing import Dict, Mapping, Optional, Tuple
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from nav_msgs.srv import GetPlan
+import numpy as np
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rcl_interfaces.msg import SetParametersResult
+from scipy.spatial.transform import Rotation, Slerp
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from samlfd_ros.core import metrics as core_metrics
+from samlfd_ros.core.demonstration import arc_length, Demonstration, RESAMPLE_METHODS
+from samlfd_ros.core.errors import SamlfdError
+from samlfd_ros.core.framework import Regions, SAMLfD, SAMLfDConfig
+from samlfd_ros.core.representations import available as available_representations
+from samlfd_ros.nodes import bag_io
+from samlfd_ros.nodes import conversions as cv
+from samlfd_ros.nodes.common import (declare_params, LATCHED_QOS, load_node_defaults,
+                                     ParamSpec, RELIABLE_QOS, run_node, validate_params,
+                                     with_defaults)
+from samlfd_ros.nodes.markers import INCONCLUSIVE, regions_marker_array
+
+NODE_NAME = 'samlfd_server'
+POINTS_OF_INTEREST = ('start', 'end', 'both')
+SELECTIONS = ('classifier', 'exact')
+
+#: Parameters; the defaults here are fallbacks, config/samlfd_server.yaml sets them.
+PARAMS = [
+    ParamSpec('demo_topic', '/samlfd/demonstration',
+              'Topic of the demonstration (nav_msgs/Path, reliable + transient local)',
+              read_only=True),
+    ParamSpec('regions_topic', '/samlfd/regions',
+              'Topic of the regions map (visualization_msgs/MarkerArray, latched)',
+              read_only=True),
+    ParamSpec('reproduction_topic', '/samlfd/reproduction',
+              'Topic of the last reproduction (nav_msgs/Path, latched)', read_only=True),
+    ParamSpec('info_topic', '/samlfd/reproduction_info',
+              'Topic of the reproduction report (diagnostic_msgs/DiagnosticStatus)',
+              read_only=True),
+    ParamSpec('demo_bag', '', 'rosbag2 bag to learn the demonstration from at start-up '
+              '(its last /samlfd/demonstration); empty = wait for the topic', read_only=True),
+    ParamSpec('frame_id', 'base_link', 'The one frame demonstrations and requests are in',
+              read_only=True),
+    ParamSpec('representations', ['ja', 'lte', 'dmp'],
+              'Representations compared, in report order', choices=available_representations()),
+    ParamSpec('metric', 'frechet', 'Similarity metric of the regions',
+              choices=core_metrics.available_metrics()),
+    ParamSpec('points_per_dim', 9, 'Grid points per dimension (G = k^3) [-]',
+              range=(2, 60, 1)),
+    ParamSpec('half_width', 0.0, 'Grid half-width per dimension; 0 = curve length / 4 [m]',
+              range=(0.0, 10.0, 0.0)),
+    ParamSpec('point_of_interest', 'start', 'Which endpoint a request moves: start, end '
+              'or both (GetPlan start = new initial point, goal = new end point)',
+              choices=POINTS_OF_INTEREST),
+    ParamSpec('robust_threshold', 0.0, 'Robust regions: a point whose best similarity is '
+              'below this gets no reproduction; 0 = off [-]', range=(0.0, 1.0, 0.0)),
+    ParamSpec('classifier_c', 100.0, 'C of the RBF support vector classifier [-]',
+              range=(1e-6, 1e6, 0.0)),
+    ParamSpec('selection', 'classifier', 'Which representation reproduce runs: the '
+              'classifier region (as the paper) or the exact best at that point',
+              choices=SELECTIONS),
+    ParamSpec('auto_compute', True, 'Compute regions as soon as a demonstration arrives'),
+    ParamSpec('n_samples', 200, 'Demonstrations longer than this are resampled to it, '
+              'to keep regions and reproductions fast; 0 = never resample [-]',
+              range=(0, 100000, 1)),
+    ParamSpec('resample_method', 'arc-length', 'How long demonstrations are resampled',
+              choices=RESAMPLE_METHODS),
+    ParamSpec('marker_scale', 0.0, 'Sphere diameter of the regions markers; 0 = 40 % of '
+              'the grid spacing [m]', range=(0.0, 1.0, 0.0)),
+]
+
+# Fixed classifier settings besides C (the core's defaults: RBF on standardised points).
+_CLASSIFIER_FIXED = {'kernel': 'rbf', 'gamma': 'scale'}
+
+
+# --------------------------------------------------------------------------- pure helpers
+
+def config_from_params(values: Mapping[str, object]) -> Tuple[SAMLfDConfig, str]:
+    """(SAMLfDConfig, request mode) from parameter values; raises SamlfdError if invalid.
+
+    mode is point_of_interest as the server reads requests ('start', 'end', 'both');
+    the core config grids new start points for 'both'.
+    """
+    mode = str(values['point_of_interest'])
+    if mode not in POINTS_OF_INTEREST:
+        raise ValueError(f'point_of_interest {mode!r} is not one of {POINTS_OF_INTEREST}')
+    half_width = float(values['half_width'])
+    threshold = float(values['robust_threshold'])
+    config = SAMLfDConfig(
+        representations=tuple(values['representations']),
+        metric=str(values['metric']),
+        point_of_interest='end' if mode == 'end' else 'start',
+        points_per_dim=int(values['points_per_dim']),
+        half_width=half_width if half_width > 0 else None,
+        robust_threshold=threshold if threshold > 0 else None,
+        classifier_params=dict(_CLASSIFIER_FIXED, C=float(values['classifier_c'])),
+        selection=str(values['selection']),
+    )
+    return config, mode
+
+
+def slerp_orientations(positions: np.ndarray, q_first: np.ndarray, q_last: np.ndarray
+                       ) -> np.ndarray:
+    """Orientations (T, 4) x, y, z, w slerped from q_first to q_last by normalised arc length.
+
+    positions (T, n); a path that does not move is slerped by sample index instead.
+    """
+    positions = np.asarray(positions, dtype=np.float64)
+    u = arc_length(positions)
+    u = u / u[-1] if u[-1] > 0 else np.linspace(0.0, 1.0, len(positions))
+    keys = Rotation.from_quat(np.vstack([q_first, q_last]))
+    return Slerp([0.0, 1.0], keys)(np.clip(u, 0.0, 1.0)).as_quat()
+
+
+def demonstration_from_path(msg: Path, frame_id: str, n_samples: int,
+                            method: str) -> Tuple[Demonstration, int]:
+    """(Demonstration, samples received) from a nav_msgs/Path.
+
+    The path must be in frame_id (an empty frame means frame_id). Stamps become the
+    demonstration's times when they increase strictly (else they are dropped: the
+    representations do not use time). Longer than n_samples (> 0): resampled.
+    """
+    arrays = cv.path_to_arrays(msg)
+    if arrays.frame_id not in ('', frame_id):
+        raise ValueError(f'the demonstration is in frame {arrays.frame_id!r}; this server '
+                         f'works in {frame_id!r} only')
+    n_received = arrays.positions.shape[0]
+    if n_received < 3:
+        raise ValueError(f'a demonstration needs at least 3 poses, got {n_received}')
+    if not np.all(np.isfinite(arrays.positions)):
+        bad = int(np.argwhere(~np.isfinite(arrays.positions))[0, 0])
+        raise ValueError(f'the demonstration has NaN or inf positions (first at pose {bad})')
+    times = arrays.stamps
+    if times is not None and np.any(np.diff(times) <= 0):
+        times = None
+    quats = arrays.quaternions
+    if np.any(np.linalg.norm(quats, axis=1) < 1e-9):
+        quats = None  # an unset (all-zero) quaternion: treat the path as unoriented
+    demo = Demonstration(arrays.positions, times=times, orientations=quats, name='topic')
+    if n_samples > 0 and demo.n_samples > n_samples:
+        demo = demo.resample(n_samples, method)
+    return demo, n_received
+
+
+def _shares_text(shares: Mapping[str, float]) -> str:
+    parts = [f'{name} {100 * share:.0f} %' for name, share in shares.items()
+             if share > 0 or name != 'none']
+    return ', '.join(parts)
+
+
+@dataclass(frozen=True)
+class _Learned:
+    """One consistent state reproduce works on: a SAMLfD with regions and how to ask it."""
+
+    model: SAMLfD
+    mode: str              # 'start', 'end' or 'both'
+    computed_at: float     # [s] monotonic
+
+
+class _Refused(Exception):
+    """A request the server answers with an empty plan; carries optional report values."""
+
+    def __init__(self, reason: str, values: Optional[Dict[str, object]] = None):
+        super().__init__(reason)
+        self.values = values or {}
+
+
+# --------------------------------------------------------------------------- the node
+
+class SamlfdServer(Node):
+    """The SAMLfD server node; see the module docstring.
+
+    SamlfdServer(**kwargs) passes kwargs to Node (context, parameter_overrides, ...).
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self._specs = with_defaults(PARAMS, load_node_defaults(NODE_NAME))
+        params = declare_params(self, self._specs)
+        config_from_params(params)  # a bad start-up configuration stops the node here
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.frame_id = params['frame_id']
+
+        self._state_lock = threading.Lock()      # guards _demo and _learned (the swap)
+        self._compute_lock = threading.Lock()    # one compute at a time
+        self._demo: Optional[Demonstration] = None
+        self._learned: Optional[_Learned] = None
+        self._computing = threading.Event()
+        self._closing = threading.Event()
+
+        # Regions work (the compute service, the demonstration that triggers it) in one
+        # exclusive group; reproduce in another, so it is served while regions compute.
+        self._compute_group = MutuallyExclusiveCallbackGroup()
+        self._reproduce_group = MutuallyExclusiveCallbackGroup()
+
+        # The regions map and the last plan are state: latched, so RViz or an executor
+        # started later still gets them (a volatile subscriber matches as well).
+        self._regions_pub = self.create_publisher(
+            MarkerArray, params['regions_topic'], LATCHED_QOS)
+        self._reproduction_pub = self.create_publisher(
+            Path, params['reproduction_topic'], LATCHED_QOS)
+        # Reports are events, one per request: reliable, not latched.
+        self._info_pub = self.create_publisher(
+            DiagnosticStatus, params['info_topic'], RELIABLE_QOS)
+        # The recorder publishes the demonstration latched; match it to get it late.
+        self._demo_sub = self.create_subscription(
+            Path, params['demo_topic'], self._on_demonstration, LATCHED_QOS,
+            callback_group=self._compute_group)
+        self._compute_srv = self.create_service(
+            Trigger, '~/compute_regions', self._on_compute_regions,
+            callback_group=self._compute_group)
+        self._reproduce_srv = self.create_service(
+            GetPlan, '~/reproduce', self._on_reproduce, callback_group=self._reproduce_group)
+
+        # Kernel warm-up (numba load or compile) and the start-up bag run beside the
+        # executor, holding the compute lock so a compute request waits for them.
+        self._startup = threading.Thread(target=self._start_up, args=(params['demo_bag'],),
+                                         name='samlfd_startup', daemon=True)
+        self._startup.start()
+        source = (f'the bag {params["demo_bag"]}' if params['demo_bag'] else
+                  f'the topic {params["demo_topic"]}')
+        self.get_logger().info(
+            f'ready: {params["metric"]} over {params["points_per_dim"]} grid points per '
+            f'dimension, representations {", ".join(params["representations"])}, point of '
+            f'interest {params["point_of_interest"]}; demonstration from {source}')
+
+    # ------------------------------------------------------------------ parameters
+
+    def _values(self) -> Dict[str, object]:
+        return {s.name: self._param(s.name) for s in self._specs}
+
+    def _param(self, name: str):
+        value = self.get_parameter(name).value
+        if isinstance(value, (list, tuple)) or type(value).__name__ == 'array':
+            value = list(value)
+        return value
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        """Refuse a value failing its spec, or a combination the core would refuse."""
+        result = validate_params(self._specs, params)
+        if not result.successful:
+            return result
+        known = {s.name for s in self._specs}
+        values = self._values()
+        values.update({p.name: (list(p.value) if p.type_ in (
+            Parameter.Type.STRING_ARRAY, Parameter.Type.INTEGER_ARRAY,
+            Parameter.Type.DOUBLE_ARRAY, Parameter.Type.BOOL_ARRAY) else p.value)
+            for p in params if p.name in known})
+        try:
+            config_from_params(values)
+        except (SamlfdError, ValueError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def learned(self) -> Optional[_Learned]:
+        """The state reproduce answers from (None before the first regions)."""
+        with self._state_lock:
+            return self._learned
+
+    @property
+    def demonstration(self) -> Optional[Demonstration]:
+        """The demonstration the next compute uses (None before one arrived)."""
+        with self._state_lock:
+            return self._demo
+
+    @property
+    def computing(self) -> bool:
+        """True while regions are being computed."""
+        return self._computing.is_set()
+
+    def _start_up(self, demo_bag: str) -> None:
+        with self._compute_lock:
+            if hasattr(core_metrics, 'warmup'):
+                t0 = time.perf_counter()
+                try:
+                    core_metrics.warmup()
+                except Exception as exc:  # noqa: BLE001 - a slow first compute, not fatal
+                    self.get_logger().warning(f'metric kernel warm-up failed: {exc}')
+                else:
+                    self.get_logger().debug(
+                        f'metric kernels ready in {time.perf_counter() - t0:.2f} s')
+        if not demo_bag or self._closing.is_set():
+            return
+        try:
+            msg = bag_io.read_demonstration(demo_bag)
+        except (OSError, ValueError) as exc:
+            self.get_logger().error(f'cannot read a demonstration from {demo_bag}: {exc}')
+            return
+        self._learn(msg, source=f'bag {demo_bag}')
+
+    def _learn(self, msg: Path, source: str) -> bool:
+        """Take msg as the demonstration; compute regions if auto_compute. False if refused."""
+        try:
+            demo, n_received = demonstration_from_path(
+                msg, self.frame_id, int(self._param('n_samples')),
+                str(self._param('resample_method')))
+        except (SamlfdError, ValueError) as exc:
+            self.get_logger().error(f'refused the demonstration from {source}: {exc}; '
+                                    'keeping the previous one')
+            return False
+        with self._state_lock:
+            self._demo = demo
+        resampled = (f' (resampled from {n_received})' if demo.n_samples != n_received
+                     else '')
+        self.get_logger().info(
+            f'learned a demonstration of {demo.n_samples} samples{resampled}, '
+            f'{demo.curve_length:.2f} m long, from {source}')
+        if self._param('auto_compute'):
+            ok, text = self.compute_regions()
+            if not ok:
+                self.get_logger().error(f'regions for the new demonstration failed: {text}')
+        elif self.learned is not None:
+            self.get_logger().info('auto_compute is off: reproduce keeps using the previous '
+                                   'regions until ~/compute_regions is called')
+        return True
+
+    def compute_regions(self) -> Tuple[bool, str]:
+        """Compute regions for the current demonstration and parameters; swap them in.
+
+        Returns (success, JSON summary or reason). Blocks the calling thread only; the
+        previous regions stay in use until the new ones are complete.
+        """
+        with self._compute_lock:
+            demo = self.demonstration
+            if demo is None:
+                return False, ('no demonstration yet: publish a nav_msgs/Path on '
+                               f'{self._param("demo_topic")} (or start with demo_bag:=...)')
+            self._computing.set()
+            try:
+                config, mode = config_from_params(self._values())
+                t0 = time.perf_counter()
+                model = SAMLfD(demo, config)
+                regions = model.compute_regions()
+                elapsed = time.perf_counter() - t0
+            except (SamlfdError, ValueError) as exc:
+                return False, f'computing regions failed: {exc}'
+            finally:
+                self._computing.clear()
+            with self._state_lock:
+                self._learned = _Learned(model=model, mode=mode,
+                                         computed_at=time.monotonic())
+        self.get_logger().info(
+            f'regions: {_shares_text(regions.shares())} of {regions.grid.n_points} grid '
+            f'points ({config.metric}) in {elapsed:.2f} s')
+        self._publish_regions(regions)
+        summary = regions.summary()
+        summary['demonstration'] = {'samples': demo.n_samples,
+                                    'length_m': round(demo.curve_length, 4)}
+        summary['metric'] = config.metric
+        summary['point_of_interest'] = mode
+        summary['wall_time_s'] = round(elapsed, 4)
+        return True, json.dumps(summary)
+
+    def _publish_regions(self, regions: Regions) -> None:
+        points = regions.grid.points
+        if points.shape[1] != 3:
+            self.get_logger().warning(f'regions are {points.shape[1]}-D: no markers drawn')
+            return
+        labels = np.array(regions.best_names, dtype=object)
+        reps = set(regions.representations)
+        labels[np.asarray(regions.inconclusive) & np.isin(labels, list(reps))] = INCONCLUSIVE
+        scale = float(self._param('marker_scale'))
+        if scale <= 0:
+            spacing = [np.min(np.diff(a)) for a in regions.grid.axes if len(a) > 1]
+            scale = 0.4 * float(min(spacing)) if spacing else 0.01
+        msg = regions_marker_array(
+            points, labels, regions.best_similarity, frame_id=self.frame_id,
+            stamp=self.get_clock().now().to_msg(), scale=max(scale, 1e-4),
+            order=list(regions.representations) + [INCONCLUSIVE, 'none'])
+        self._regions_pub.publish(msg)
+
+    # ------------------------------------------------------------------ callbacks
+
+    def _on_demonstration(self, msg: Path) -> None:
+        try:
+            self._learn(msg, source='the demonstration topic')
+        except Exception:  # noqa: BLE001 - a bug must not take the node down
+            self.get_logger().error('unexpected error on a demonstration:\n'
+                                    + traceback.format_exc())
+
+    def _on_compute_regions(self, request, response):
+        try:
+            response.success, response.message = self.compute_regions()
+        except Exception as exc:  # noqa: BLE001 - answer, log, stay up
+            self.get_logger().error('unexpected error computing regions:\n'
+                                    + traceback.format_exc())
+            response.success, response.message = False, f'internal error: {exc}'
+        if not response.success:
+            self.get_logger().error(f'compute_regions: {response.message}')
+        return response
+
+    def _on_reproduce(self, request, response):
+        stamp = self.get_clock().now().to_msg()
+        try:
+            response.plan = self.reproduce(request.start, request.goal, stamp)
+        except (_Refused, SamlfdError, ValueError) as exc:
+            self._refuse(str(exc), getattr(exc, 'values', {}))
+            response.plan = self._empty_plan(stamp)
+        except Exception as exc:  # noqa: BLE001 - a bad request never kills the node
+            self.get_logger().error('unexpected error in reproduce:\n' + traceback.format_exc())
+            self._refuse(f'internal error: {exc}', {})
+            response.plan = self._empty_plan(stamp)
+        return response
+
+    def _empty_plan(self, stamp) -> Path:
+        plan = Path()
+        plan.header.frame_id = self.frame_id
+        plan.header.stamp = stamp
+        return plan
+
+    def _refuse(self, reason: str, values: Mapping[str, object]) -> None:
+        self.get_logger().error(f'reproduce refused: {reason}')
+        self._info_pub.publish(cv.diagnostic_status(
+            f'{self.get_name()}/reproduction', 'ERROR', reason, values))
+
+    # ------------------------------------------------------------------ reproduce
+
+    def _point(self, which: str, pose: PoseStamped) -> np.ndarray:
+        frame = pose.header.frame_id
+        if frame not in ('', self.frame_id):
+            raise _Refused(f'the {which} pose is in frame {frame!r}; this server plans in '
+                           f'{self.frame_id!r} only (an empty frame_id means '
+                           f'{self.frame_id!r})')
+        p = pose.pose.position
+        point = np.array([p.x, p.y, p.z], dtype=np.float64)
+        if not np.all(np.isfinite(point)):
+            raise _Refused(f'the {which} position {point.tolist()} is not finite')
+        return point
+
+    def reproduce(self, start: PoseStamped, goal: PoseStamped, stamp) -> Path:
+        """The plan for a GetPlan request (start, goal); raises _Refused with the reason.
+
+        Publishes the plan on the reproduction topic and its report on the info topic.
+        """
+        learned = self.learned
+        if learned is None:
+            if self.demonstration is None:
+                raise _Refused('no demonstration yet: publish a nav_msgs/Path on '
+                               f'{self._param("demo_topic")} first')
+            raise _Refused('regions are being computed, try again shortly' if self.computing
+                           else 'no regions yet: call ~/compute_regions first')
+        model, mode = learned.model, learned.mode
+        if mode == 'end':
+            point, other = self._point('goal', goal), None
+        else:
+            point = self._point('start', start)
+            other = self._point('goal', goal) if mode == 'both' else None
+        rep = model.reproduce_at(point, other)
+        values = self._report_values(rep, mode)
+        if not rep.reachable or rep.trajectory is None:
+            raise _Refused(rep.message, values)
+        positions = np.asarray(rep.trajectory)
+        demo = model.demo
+        if demo.orientations is not None:
+            quats = slerp_orientations(positions, demo.orientations[0], demo.orientations[-1])
+        else:
+            quats = None
+        # Pose stamps carry the demonstration's timing from the plan's stamp, when known.
+        stamps = None
+        if demo.times is not None and demo.n_samples == positions.shape[0]:
+            stamps = cv.to_seconds(stamp) + (demo.times - demo.times[0])
+        plan = cv.arrays_to_path(positions, quats, stamps, frame_id=self.frame_id,
+                                 stamp=stamp)
+        self._reproduction_pub.publish(plan)
+        level = 'OK' if rep.classifier_agreed else 'WARN'
+        self._info_pub.publish(cv.diagnostic_status(
+            f'{self.get_name()}/reproduction', level, rep.message, values))
+        self.get_logger().debug(f'reproduce from {point.tolist()}: {rep.message}')
+        return plan
+
+    @staticmethod
+    def _report_values(rep, mode: str) -> Dict[str, object]:
+        values: Dict[str, object] = {
+            'representation': rep.representation or 'none',
+            'similarity': rep.similarity,
+            'region': rep.region,
+            'exact_best': rep.exact_best,
+            'classifier_agreed': rep.classifier_agreed,
+            'inconclusive': rep.inconclusive,
+            'reachable': rep.reachable,
+            'point_of_interest': mode,
+            'initial': np.asarray(rep.initial),
+            'final': np.asarray(rep.final),
+        }
+        for name, sim in rep.similarities.items():
+            values[f'similarity.{name}'] = sim
+        for name, raw in rep.raw.items():
+            values[f'raw.{name}'] = raw
+        return values
+
+    def destroy_node(self):
+        """Let the start-up thread finish its step before the node goes away."""
+        self._closing.set()
+        if self._startup.is_alive() and self._startup is not threading.current_thread():
+            self._startup.join(timeout=5.0)
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Console script `samlfd_server`."""
+    try:
+        # 4 threads: a compute may hold one while reproduce, parameters and the
+        # demonstration each still get one.
+        return run_node(SamlfdServer, args, num_threads=4)
+    except (SamlfdError, ValueError) as exc:
+        print(f'samlfd_server: {exc}', file=sys.stderr)
+        return 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
