@@ -1,0 +1,370 @@
+"""Tests for the samlfd_server node: regions, reproductions, bad requests, concurrency."""
+import json
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+from nav_msgs.msg import Path  # noqa: E402
+from nav_msgs.srv import GetPlan  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
+
+from samlfd_ros.core.demonstration import Demonstration  # noqa: E402
+from samlfd_ros.core.framework import SAMLfD, SAMLfDConfig  # noqa: E402
+from samlfd_ros.nodes import bag_io  # noqa: E402
+from samlfd_ros.nodes import conversions as cv  # noqa: E402
+from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.samlfd_server import SamlfdServer  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+DEMO = '/samlfd/demonstration'
+SRV = '/samlfd_server'
+N_SAMPLES = 200
+# Hausdorff: the regions are split between representations for this demo (Frechet
+# lets JA win almost everywhere), and its pairwise form keeps reproduce fast.
+METRIC = 'hausdorff'
+
+
+@pytest.fixture(scope='module', autouse=True)
+def domain():
+    """A DDS domain of this module's own, set before any context of it initialises.
+
+    Module-level assignments would be overwritten by the next module pytest imports,
+    so set it here; localhost-only discovery keeps the tests off the network.
+    """
+    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+    os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 50)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    yield
+    for key, value in saved.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+
+
+def demo_arrays():
+    """A 3-D reach of 200 samples (a quarter-circle that climbs), turning 90 deg about z."""
+    s = np.linspace(0.0, 1.0, N_SAMPLES)
+    positions = np.column_stack([0.4 + 0.25 * np.cos(0.5 * np.pi * s),
+                                 0.25 * np.sin(0.5 * np.pi * s),
+                                 0.3 + 0.1 * s])
+    quats = Rotation.from_euler('z', 90.0 * s[:, None], degrees=True).as_quat()
+    stamps = 10.0 + 2.0 * s
+    return positions, quats, stamps
+
+
+def demo_path(frame_id='base_link'):
+    positions, quats, stamps = demo_arrays()
+    return cv.arrays_to_path(positions, quats, stamps, frame_id=frame_id, stamp=stamps[-1])
+
+
+class Harness:
+    """A server, a client node and a background MultiThreadedExecutor in one context."""
+
+    def __init__(self, context, **params):
+        self.server = SamlfdServer(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()])
+        self.client = rclpy.create_node('samlfd_test_client', context=context)
+        self.demo_pub = self.client.create_publisher(Path, DEMO, LATCHED_QOS)
+        self.compute = self.client.create_client(Trigger, f'{SRV}/compute_regions')
+        self.reproduce_client = self.client.create_client(GetPlan, f'{SRV}/reproduce')
+        self.regions = []
+        self.infos = []
+        self.plans = []
+        self.client.create_subscription(MarkerArray, '/samlfd/regions', self.regions.append,
+                                        LATCHED_QOS)
+        self.client.create_subscription(DiagnosticStatus, '/samlfd/reproduction_info',
+                                        self.infos.append, RELIABLE_QOS)
+        self.client.create_subscription(Path, '/samlfd/reproduction', self.plans.append,
+                                        LATCHED_QOS)
+        self.executor = MultiThreadedExecutor(num_threads=4, context=context)
+        self.executor.add_node(self.server)
+        self.executor.add_node(self.client)
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+        assert self.compute.wait_for_service(timeout_sec=5.0)
+        assert self.reproduce_client.wait_for_service(timeout_sec=5.0)
+
+    def call(self, client, request, timeout=30.0):
+        future = client.call_async(request)
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        assert done.wait(timeout), 'service call timed out'
+        return future.result()
+
+    def compute_regions(self, timeout=30.0):
+        return self.call(self.compute, Trigger.Request(), timeout)
+
+    def reproduce(self, start=None, goal=None, start_frame='', goal_frame=''):
+        request = GetPlan.Request()
+        for pose, point, frame in ((request.start, start, start_frame),
+                                   (request.goal, goal, goal_frame)):
+            if point is not None:  # set field by field: conversions refuses NaN
+                pose.header.frame_id = frame
+                p = pose.pose.position
+                p.x, p.y, p.z = (float(v) for v in point)
+        return self.call(self.reproduce_client, request).plan
+
+    def publish_demo(self, msg=None, wait_learned=True):
+        self.demo_pub.publish(demo_path() if msg is None else msg)
+        if wait_learned:
+            assert wait_for(lambda: self.server.demonstration is not None)
+
+    def close(self):
+        self.executor.shutdown()
+        self._thread.join(timeout=5.0)
+        self.server.destroy_node()
+        self.client.destroy_node()
+
+
+def wait_for(predicate, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return predicate()
+
+
+@pytest.fixture
+def ctx():
+    """A private rclpy context, shut down after the test."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    context.try_shutdown()
+
+
+@pytest.fixture
+def harness_factory(ctx):
+    made = []
+
+    def make(**params):
+        h = Harness(ctx, **params)
+        made.append(h)
+        return h
+
+    yield make
+    for h in made:
+        h.close()
+
+
+def core_reference(points_per_dim, point_of_interest='start', **overrides):
+    """SAMLfD computed directly, without the node, from the same demo and settings."""
+    positions, _, _ = demo_arrays()
+    config = SAMLfDConfig(representations=('ja', 'lte', 'dmp'), metric=METRIC,
+                          point_of_interest=point_of_interest, points_per_dim=points_per_dim,
+                          classifier_params={'C': 100.0, 'kernel': 'rbf', 'gamma': 'scale'},
+                          **overrides)
+    model = SAMLfD(Demonstration(positions), config)
+    model.compute_regions()
+    return model
+
+
+def plan_positions(plan):
+    return cv.path_to_arrays(plan).positions
+
+
+def test_regions_and_reproduction_match_the_core(harness_factory):
+    """compute_regions' JSON shares sum to 1, and a plan equals SAMLfD.reproduce_at to 1e-9.
+
+    Also: the plan starts at the requested point in base_link, is republished on
+    /samlfd/reproduction, its orientations slerp from the demo's first to its last,
+    the MarkerArray has one sphere per grid point, and reproduction_info carries the
+    similarity of every representation.
+    """
+    h = harness_factory(metric=METRIC, points_per_dim=5, auto_compute=False)
+    h.publish_demo()
+    result = h.compute_regions()
+    assert result.success, result.message
+    summary = json.loads(result.message)
+    assert summary['grid_points'] == 125
+    assert sum(summary['shares'].values()) == pytest.approx(1.0, abs=1e-3)
+    assert 'total' in summary['timings_s']
+
+    positions, quats, _ = demo_arrays()
+    point = positions[0] + np.array([0.03, -0.02, 0.01])
+    plan = h.reproduce(start=point)
+    assert plan.header.frame_id == 'base_link'
+    assert cv.to_seconds(plan.header.stamp) > 0
+    got = cv.path_to_arrays(plan)
+    np.testing.assert_allclose(got.positions[0], point, atol=1e-9)
+
+    reference = core_reference(5).reproduce_at(point)
+    np.testing.assert_allclose(got.positions, reference.trajectory, rtol=0, atol=1e-9)
+
+    first, last = Rotation.from_quat(got.quaternions[[0, -1]])
+    assert (first * Rotation.from_quat(quats[0]).inv()).magnitude() < 1e-9
+    assert (last * Rotation.from_quat(quats[-1]).inv()).magnitude() < 1e-9
+
+    assert wait_for(lambda: h.plans and h.infos and h.regions)
+    np.testing.assert_allclose(plan_positions(h.plans[-1]), got.positions, atol=0)
+    info = cv.diagnostic_to_dict(h.infos[-1])
+    assert info['level_name'] in ('OK', 'WARN')
+    assert info['values']['representation'] == reference.representation
+    for name in ('ja', 'lte', 'dmp'):
+        assert float(info['values'][f'similarity.{name}']) == pytest.approx(
+            reference.similarities[name], abs=1e-12)
+    assert info['values']['classifier_agreed'] == str(reference.classifier_agreed)
+
+    markers = [m for m in h.regions[-1].markers if m.action == Marker.ADD]
+    assert sum(len(m.points) for m in markers) == 125
+    assert all(m.header.frame_id == 'base_link' for m in markers)
+    colours = {m.ns: m.color for m in markers}
+    if 'ja' in colours:
+        assert colours['ja'].r > max(colours['ja'].g, colours['ja'].b)
+
+
+def test_auto_compute_and_end_point_requests_ignore_start(harness_factory):
+    """A demo computes regions by itself; with point_of_interest 'end' the start is ignored.
+
+    The start pose of the request is NaN and in a foreign frame: it must not matter,
+    since ROS 2 fills an omitted pose with defaults that look real. The change of
+    point_of_interest takes effect at the next compute_regions.
+    """
+    h = harness_factory(metric=METRIC, points_per_dim=4)
+    h.publish_demo()
+    assert wait_for(lambda: h.regions and h.server.learned is not None)
+    assert h.server.learned.model.regions.grid.n_points == 64
+
+    assert h.server.set_parameters([Parameter('point_of_interest', value='end')])[0].successful
+    assert h.server.learned.mode == 'start'  # not before the next compute
+    assert h.compute_regions().success
+    positions, _, _ = demo_arrays()
+    goal = positions[-1] + np.array([-0.02, 0.02, 0.0])
+    request = GetPlan.Request()
+    request.start = cv.arrays_to_pose_stamped(np.zeros(3), frame_id='tool0')
+    request.start.pose.position.x = float('nan')
+    request.goal = cv.arrays_to_pose_stamped(goal)
+    plan = h.call(h.reproduce_client, request).plan
+    got = plan_positions(plan)
+    np.testing.assert_allclose(got[-1], goal, atol=1e-9)
+    np.testing.assert_allclose(got[0], positions[0], atol=1e-9)
+    reference = core_reference(4, point_of_interest='end').reproduce_at(goal)
+    np.testing.assert_allclose(got, reference.trajectory, rtol=0, atol=1e-9)
+
+
+class LogWatch:
+    """The node's log lines (rcutils writes them to the stderr file descriptor)."""
+
+    def __init__(self, capfd):
+        self._capfd = capfd
+        self._text = ''
+
+    @property
+    def text(self):
+        self._text += self._capfd.readouterr().err
+        return self._text
+
+
+def _error_infos(h, n):
+    assert wait_for(lambda: sum(cv.diagnostic_to_dict(i)['level_name'] == 'ERROR'
+                                for i in h.infos) >= n)
+    return [cv.diagnostic_to_dict(i)['message'] for i in h.infos
+            if cv.diagnostic_to_dict(i)['level_name'] == 'ERROR']
+
+
+def test_bad_requests_get_an_empty_plan_and_a_reason(harness_factory, capfd):
+    """Before a demo, bad demos, NaN points and foreign frames: empty plan, reason logged
+    and published as an ERROR report, and the next good request is still answered."""
+    h = harness_factory(metric=METRIC, points_per_dim=4)
+    positions, _, _ = demo_arrays()
+    point = positions[0] + 0.01
+
+    assert len(h.reproduce(start=point).poses) == 0
+    assert 'no demonstration yet' in _error_infos(h, 1)[-1]
+
+    # refused demonstrations: a foreign frame, too few poses; the server keeps none
+    log = LogWatch(capfd)
+    h.publish_demo(demo_path(frame_id='world'), wait_learned=False)
+    assert wait_for(lambda: "in frame 'world'" in log.text), log.text
+    h.demo_pub.publish(cv.arrays_to_path(positions[:2]))
+    assert wait_for(lambda: 'at least 3 poses' in log.text), log.text
+    assert h.server.demonstration is None
+    assert len(h.reproduce(start=point).poses) == 0
+
+    h.publish_demo()
+    assert wait_for(lambda: h.server.learned is not None)
+    n_errors = len(_error_infos(h, 2))
+    assert len(h.reproduce(start=[np.nan, 0.0, 0.3]).poses) == 0
+    assert 'not finite' in _error_infos(h, n_errors + 1)[-1]
+    assert len(h.reproduce(start=point, start_frame='tool0').poses) == 0
+    reason = _error_infos(h, n_errors + 2)[-1]
+    assert "'tool0'" in reason and 'base_link' in reason
+    assert wait_for(lambda: 'reproduce refused' in log.text and "'tool0'" in log.text)
+
+    plan = h.reproduce(start=point, start_frame='base_link')
+    np.testing.assert_allclose(plan_positions(plan)[0], point, atol=1e-9)
+
+
+def test_reproduce_answers_while_regions_compute(harness_factory):
+    """A long compute_regions does not block reproduce: it answers fast on the old regions,
+    which are swapped for the new ones only when those are complete."""
+    h = harness_factory(metric=METRIC, points_per_dim=4)
+    h.publish_demo()
+    assert wait_for(lambda: h.server.learned is not None)
+    positions, _, _ = demo_arrays()
+    point = positions[0] + np.array([0.02, 0.01, -0.01])
+    before = plan_positions(h.reproduce(start=point))
+
+    assert h.server.set_parameters([Parameter('points_per_dim', value=24)])[0].successful
+    results = []
+    worker = threading.Thread(target=lambda: results.append(h.compute_regions(timeout=60)))
+    worker.start()
+    assert wait_for(lambda: h.server.computing, timeout=5.0)
+    latencies = []
+    for _ in range(5):
+        t0 = time.monotonic()
+        plan = h.reproduce(start=point)
+        latencies.append(time.monotonic() - t0)
+        np.testing.assert_allclose(plan_positions(plan), before, atol=0)
+    still_computing = h.server.computing
+    worker.join(timeout=60)
+    assert still_computing, 'the compute ended before the reproductions: make it bigger'
+    assert max(latencies) < 1.0, latencies
+    assert results and results[0].success, results
+    assert json.loads(results[0].message)['grid_points'] == 24 ** 3
+    assert h.server.learned.model.regions.grid.n_points == 24 ** 3
+
+
+def test_parameter_changes_are_validated(harness_factory):
+    """Bad metric names, a 1-point grid, unknown modes and representations are refused
+    with a reason naming the value; good values are taken."""
+    h = harness_factory(points_per_dim=4, auto_compute=False)
+    server = h.server
+    cases = [('metric', 'nope', 'nope'), ('points_per_dim', 1, 'points_per_dim'),
+             ('point_of_interest', 'middle', 'middle'),
+             ('representations', ['ja', 'foo'], 'foo'),
+             ('representations', ['ja', 'ja'], 'duplicates'),
+             ('robust_threshold', 1.5, 'robust_threshold')]
+    for name, value, needle in cases:
+        result = server.set_parameters([Parameter(name, value=value)])[0]
+        assert not result.successful, (name, value)
+        assert needle in result.reason, result.reason
+    assert server.get_parameter('metric').value == 'frechet'
+    assert server.set_parameters([Parameter('metric', value='dtw')])[0].successful
+    assert server.set_parameters([Parameter('representations', value=['lte', 'dmp'])]
+                                 )[0].successful
+
+
+def test_learns_from_a_bag_at_start_up(harness_factory, tmp_path):
+    """With demo_bag set, the server learns the bag's last demonstration and computes."""
+    bag = tmp_path / 'demo_bag'
+    with bag_io.BagWriter(bag, storage='mcap') as writer:
+        writer.add_topic(DEMO, Path, transient_local=True)
+        writer.write(DEMO, demo_path(), 12_000_000_000)
+    h = harness_factory(metric=METRIC, points_per_dim=4, demo_bag=str(bag))
+    assert wait_for(lambda: h.server.learned is not None)
+    positions, _, _ = demo_arrays()
+    np.testing.assert_allclose(h.server.demonstration.positions, positions, atol=0)
