@@ -1,0 +1,401 @@
+"""demo_recorder: record a kinesthetic demonstration into a rosbag2 bag, and publish it.
+
+    ~/start (std_srvs/Trigger)  open output_dir/demo-<YYYYmmdd-HHMMSS>/ and record
+    ~/stop  (std_srvs/Trigger)  process the tool poses into the demonstration, store it
+                                in the bag, close the bag, publish the demonstration;
+                                the message names the bag
+    records    /joint_states (sensor_msgs/JointState), /tcp_pose (geometry_msgs/PoseStamped)
+    publishes  /samlfd/demonstration (nav_msgs/Path, latched)
+
+Every message is written to the bag as it arrives, stamped with its header stamp (the
+sim's /clock time under use_sim_time; the node clock when a header stamp is zero).
+Nothing recorded is ever thrown away: a demonstration that is too short (fewer than
+min_samples tool poses, or shorter than min_length after smoothing) makes stop answer
+success=false, and the raw bag is closed and kept all the same; a node shut down while
+recording closes its bag marked incomplete (bag_io custom_data). A killed process
+(SIGKILL) loses the open bag: bag_io writes the index only on close.
+
+Processing (as the paper's "noise filtering and resampling"): tool poses in frame_id
+sorted by stamp (repeated stamps dropped), Gaussian smoothing of smoothing_sigma
+samples (endpoints kept), resampling to n_samples by resample_method; orientations
+follow by slerp. Positions (T, 3) [m], quaternions (T, 4) x, y, z, w.
+"""
+from __future__ import annotations
+
+from concurrent.futures import Future
+from datetime import datetime
+from pathlib import Path as FsPath
+import queue
+import sys
+import threading
+import traceback
+from typing import Callable, Dict, List, Optional, Tuple
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from samlfd_ros.core.demonstration import Demonstration, RESAMPLE_METHODS
+from samlfd_ros.core.errors import SamlfdError
+from samlfd_ros.nodes import bag_io
+from samlfd_ros.nodes import conversions as cv
+from samlfd_ros.nodes.common import (declare_params, LATCHED_QOS, load_node_defaults,
+                                     ParamSpec, run_node, validate_params, with_defaults)
+
+NODE_NAME = 'demo_recorder'
+
+#: Parameters; the defaults here are fallbacks, config/demo_recorder.yaml sets them.
+PARAMS = [
+    ParamSpec('joint_states_topic', '/joint_states', 'Joint states recorded (sensor_msgs/'
+              'JointState)', read_only=True),
+    ParamSpec('tcp_pose_topic', '/tcp_pose', 'Tool poses recorded and turned into the '
+              'demonstration (geometry_msgs/PoseStamped)', read_only=True),
+    ParamSpec('demo_topic', '/samlfd/demonstration', 'Topic of the demonstration, in the '
+              'bag and published (nav_msgs/Path, latched)', read_only=True),
+    ParamSpec('queue_depth', 200, 'Subscription queue of each recorded stream: 0.4 s of '
+              'a 500 Hz stream while the bag write catches up [messages]',
+              range=(1, 100000, 1), read_only=True),
+    ParamSpec('output_dir', 'output/bags', 'Directory the bags are written into (created '
+              'if missing); takes effect at the next start'),
+    ParamSpec('storage', 'mcap', 'rosbag2 storage plugin of new bags',
+              choices=sorted(bag_io.STORAGE_PLUGINS)),
+    ParamSpec('frame_id', 'base_link', 'Frame of the demonstration; tool poses in another '
+              'frame are recorded but left out of it (an empty frame means this one)'),
+    ParamSpec('smoothing_sigma', 2.0, 'Gaussian smoothing of the tool positions; 0 = off '
+              '[samples]', range=(0.0, 1000.0, 0.0)),
+    ParamSpec('n_samples', 200, 'Samples of the processed demonstration [-]',
+              range=(3, 100000, 1)),
+    ParamSpec('resample_method', 'arc-length', 'How the demonstration is resampled',
+              choices=RESAMPLE_METHODS),
+    ParamSpec('min_samples', 10, 'Fewer tool poses than this: the demonstration is too '
+              'short (the raw bag is kept) [-]', range=(3, 1000000, 1)),
+    ParamSpec('min_length', 0.02, 'A smoothed path shorter than this is too short (the '
+              'raw bag is kept) [m]', range=(0.0, 100.0, 0.0)),
+]
+
+
+class DemoTooShort(ValueError):
+    """The recorded poses do not make a demonstration (the reason says why)."""
+
+
+def process_poses(stamps, positions, quaternions, sigma: float, n_samples: int,
+                  method: str, min_samples: int, min_length: float) -> Demonstration:
+    """The demonstration from recorded tool poses; raises DemoTooShort with the reason.
+
+    stamps (T,) [s], positions (T, 3) [m], quaternions (T, 4) x, y, z, w, in any order;
+    sorted by stamp, a repeated stamp keeps its first pose.
+    """
+    stamps = np.asarray(stamps, dtype=np.float64).reshape(-1)
+    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    quaternions = np.asarray(quaternions, dtype=np.float64).reshape(-1, 4)
+    order = np.argsort(stamps, kind='stable')
+    stamps, positions, quaternions = stamps[order], positions[order], quaternions[order]
+    keep = np.concatenate([[True], np.diff(stamps) > 0]) if len(stamps) else np.zeros(0, bool)
+    stamps, positions, quaternions = stamps[keep], positions[keep], quaternions[keep]
+    if len(stamps) < min_samples:
+        raise DemoTooShort(f'the demonstration is too short: {len(stamps)} tool poses, '
+                           f'fewer than min_samples = {min_samples}')
+    if np.any(np.linalg.norm(quaternions, axis=1) < 1e-9):
+        quaternions = None  # unset orientations: keep the positions only
+    try:
+        demo = Demonstration(positions, times=stamps, orientations=quaternions,
+                             name='recorded').smooth(sigma)
+    except SamlfdError as exc:
+        raise DemoTooShort(f'the recorded poses are not a demonstration: {exc}') from exc
+    if demo.curve_length < min_length:
+        raise DemoTooShort(f'the demonstration is too short: its path is '
+                           f'{demo.curve_length:.4f} m long, less than min_length = '
+                           f'{min_length} m')
+    if method == 'douglas-peucker':
+        n_samples = min(n_samples, demo.n_samples)  # it keeps original samples only
+    return demo.resample(n_samples, method)
+
+
+def _stream_qos(depth: int) -> QoSProfile:
+    # Best effort: a best-effort subscription matches a reliable publisher as well as a
+    # best-effort one (sensor-data QoS of real drivers), where a reliable one would not
+    # match the latter at all. The deep queue is what keeps samples on localhost.
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+class _BagThread:
+    """One thread that owns the open bag: every bag call runs there, in arrival order.
+
+    rosbags' sqlite3 writer may only be used from the thread that opened it, and the
+    MultiThreadedExecutor runs callbacks on any of its threads; funnelling the calls
+    through one queue also keeps the subscription callbacks from waiting on the disk.
+    """
+
+    def __init__(self, name: str):
+        self._queue: 'queue.Queue' = queue.Queue()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def submit(self, fn: Callable, *args) -> Future:
+        """Run fn(*args) on the bag thread; the Future gets its result or exception."""
+        future: Future = Future()
+        self._queue.put((fn, args, future))
+        return future
+
+    def call(self, fn: Callable, *args, timeout: float = 30.0):
+        """submit() and wait for the result."""
+        return self.submit(fn, *args).result(timeout=timeout)
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Finish the queued calls, then end the thread."""
+        self._queue.put(None)
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout=timeout)
+
+    def _run(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            fn, args, future = item
+            try:
+                future.set_result(fn(*args))
+            except BaseException as exc:  # noqa: BLE001 - handed to whoever waits
+                future.set_exception(exc)
+
+
+class DemoRecorder(Node):
+    """The demonstration recorder node; see the module docstring.
+
+    DemoRecorder(**kwargs) passes kwargs to Node (context, parameter_overrides, ...).
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self._specs = with_defaults(PARAMS, load_node_defaults(NODE_NAME))
+        params = declare_params(self, self._specs)
+        self.add_on_set_parameters_callback(lambda ps: validate_params(self._specs, ps))
+        self._topics = {'joints': params['joint_states_topic'],
+                        'tcp': params['tcp_pose_topic'],
+                        'demo': params['demo_topic']}
+
+        # Only the bag thread touches these four.
+        self._bag: Optional[bag_io.BagWriter] = None
+        self._poses: List[Tuple[float, Tuple[float, ...], Tuple[float, ...]]] = []
+        self._foreign_frames: set = set()
+        self._bag_path: Optional[FsPath] = None  # read anywhere (one reference)
+        self._io = _BagThread('demo_recorder_bag')
+
+        qos = _stream_qos(int(params['queue_depth']))
+        self.create_subscription(JointState, self._topics['joints'], self._on_joint_state,
+                                 qos)
+        self.create_subscription(PoseStamped, self._topics['tcp'], self._on_tcp_pose, qos)
+        # The demonstration is state: latched, so a server started later still gets it.
+        self._demo_pub = self.create_publisher(Path, self._topics['demo'], LATCHED_QOS)
+        self.create_service(Trigger, '~/start', self._on_start)
+        self.create_service(Trigger, '~/stop', self._on_stop)
+        self.get_logger().info(
+            f'ready: ~/start records {self._topics["joints"]} and {self._topics["tcp"]} '
+            f'into {params["output_dir"]}; ~/stop publishes {self._topics["demo"]}')
+
+    # ------------------------------------------------------------------ helpers
+
+    def _param(self, name: str):
+        return self.get_parameter(name).value
+
+    @property
+    def recording(self) -> bool:
+        """True between a successful start and the next stop."""
+        return self._bag_path is not None
+
+    @property
+    def bag_path(self) -> Optional[FsPath]:
+        """The bag being recorded, or None."""
+        return self._bag_path
+
+    def counts(self) -> Dict[str, int]:
+        """Messages written so far into the open bag, per topic ({} when idle).
+
+        Waits for the messages already received to be written.
+        """
+        return self._io.call(lambda: {} if self._bag is None else self._bag.counts)
+
+    def _stamp_ns(self, header) -> int:
+        """The header stamp [ns], or the node clock's now when the stamp is zero."""
+        ns = cv.to_nanoseconds(header.stamp)
+        return ns if ns > 0 else self.get_clock().now().nanoseconds
+
+    def _new_bag_path(self) -> FsPath:
+        out = FsPath(str(self._param('output_dir'))).expanduser()
+        base = 'demo-' + datetime.now().strftime('%Y%m%d-%H%M%S')
+        path, k = out / base, 1
+        while path.exists() or (out / f'.{path.name}.partial').exists():
+            k += 1
+            path = out / f'{base}-{k}'
+        return path
+
+    def _counts_text(self, counts) -> str:
+        return (f'{counts.get(self._topics["tcp"], 0)} tool poses and '
+                f'{counts.get(self._topics["joints"], 0)} joint states')
+
+    # ------------------------------------------------------------------ streams
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        self._io.submit(self._write_joint_state, msg, self._stamp_ns(msg.header))
+
+    def _on_tcp_pose(self, msg: PoseStamped) -> None:
+        self._io.submit(self._write_tcp_pose, msg, self._stamp_ns(msg.header))
+
+    def _write_joint_state(self, msg: JointState, stamp_ns: int) -> None:
+        """Bag thread: record a joint state if recording."""
+        if self._bag is None:
+            return
+        try:
+            self._bag.write(self._topics['joints'], msg, stamp_ns)
+        except Exception as exc:  # noqa: BLE001 - a bad message must not stop recording
+            self.get_logger().error(f'could not record a joint state: {exc}')
+
+    def _write_tcp_pose(self, msg: PoseStamped, stamp_ns: int) -> None:
+        """Bag thread: record a tool pose if recording, and keep it for the demonstration."""
+        if self._bag is None:
+            return
+        try:
+            self._bag.write(self._topics['tcp'], msg, stamp_ns)
+        except Exception as exc:  # noqa: BLE001 - a bad message must not stop recording
+            self.get_logger().error(f'could not record a tool pose: {exc}')
+            return
+        frame = msg.header.frame_id
+        if frame not in ('', self._param('frame_id')):
+            self._foreign_frames.add(frame)
+            return
+        p, o = msg.pose.position, msg.pose.orientation
+        self._poses.append((stamp_ns * 1e-9, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)))
+
+    # ------------------------------------------------------------------ services
+
+    def _on_start(self, request, response):
+        try:
+            response.success, response.message = self.start()
+        except Exception as exc:  # noqa: BLE001 - answer and stay up
+            self.get_logger().error('unexpected error on start:\n' + traceback.format_exc())
+            response.success, response.message = False, f'internal error: {exc}'
+        self._log_answer('start', response)
+        return response
+
+    def _on_stop(self, request, response):
+        try:
+            response.success, response.message = self.stop()
+        except Exception as exc:  # noqa: BLE001 - answer and stay up
+            self.get_logger().error('unexpected error on stop:\n' + traceback.format_exc())
+            response.success, response.message = False, f'internal error: {exc}'
+        self._log_answer('stop', response)
+        return response
+
+    def _log_answer(self, service: str, response) -> None:
+        # one call site per severity: rclpy refuses a call site whose severity changes
+        if response.success:
+            self.get_logger().info(f'{service}: {response.message}')
+        else:
+            self.get_logger().error(f'{service}: {response.message}')
+
+    def start(self) -> Tuple[bool, str]:
+        """Open a new bag and record; (False, reason) if already recording or it cannot."""
+        return self._io.call(self._open_bag)
+
+    def stop(self) -> Tuple[bool, str]:
+        """Process, store and publish the demonstration; close the bag (kept in any case)."""
+        ok, message, demo_msg = self._io.call(self._finish_bag)
+        if demo_msg is not None:
+            self._demo_pub.publish(demo_msg)
+        return ok, message
+
+    def _open_bag(self) -> Tuple[bool, str]:
+        """Bag thread: the work of start()."""
+        if self._bag is not None:
+            return False, f'already recording into {self._bag.path}; call ~/stop first'
+        path = self._new_bag_path()
+        try:
+            bag = bag_io.BagWriter(path, storage=str(self._param('storage')))
+        except (OSError, ValueError) as exc:
+            return False, f'cannot open a bag at {path}: {exc}'
+        try:
+            # The raw streams are recorded as reliable offers: a replay then reaches
+            # reliable and best-effort subscribers alike.
+            bag.add_topic(self._topics['joints'], JointState)
+            bag.add_topic(self._topics['tcp'], PoseStamped)
+            bag.add_topic(self._topics['demo'], Path, transient_local=True)
+        except Exception as exc:  # noqa: BLE001 - close what was opened, then report
+            bag.close(incomplete_reason=f'could not add the topics: {exc}')
+            return False, f'cannot record into {path}: {exc}'
+        self._bag, self._bag_path = bag, path
+        self._poses, self._foreign_frames = [], set()
+        return True, f'recording into {path}'
+
+    def _finish_bag(self) -> Tuple[bool, str, Optional[Path]]:
+        """Bag thread: the work of stop(); returns (success, message, Path to publish)."""
+        bag, poses, foreign = self._bag, self._poses, sorted(self._foreign_frames)
+        if bag is None:
+            return False, 'not recording: call ~/start first', None
+        self._bag, self._bag_path, self._poses = None, None, []
+        counts = bag.counts
+        note = (f' (tool poses in frame(s) {foreign} were recorded but left out of the '
+                f'demonstration, which is in {self._param("frame_id")!r})' if foreign else '')
+        try:
+            demo = process_poses(
+                [s for s, _, _ in poses], [p for _, p, _ in poses], [q for _, _, q in poses],
+                sigma=float(self._param('smoothing_sigma')),
+                n_samples=int(self._param('n_samples')),
+                method=str(self._param('resample_method')),
+                min_samples=int(self._param('min_samples')),
+                min_length=float(self._param('min_length')))
+        except DemoTooShort as exc:
+            path = bag.close()
+            return False, (f'{exc}{note}; nothing is lost: the raw bag with '
+                           f'{self._counts_text(counts)} is kept at {path}'), None
+        except BaseException as exc:
+            path = bag.close(incomplete_reason=f'processing failed: {exc}')
+            return False, (f'processing the demonstration failed: {exc}; the raw bag with '
+                           f'{self._counts_text(counts)} is kept at {path}'), None
+        stamp_s = float(demo.times[-1])
+        msg = cv.arrays_to_path(demo.positions, demo.orientations, demo.times,
+                                frame_id=str(self._param('frame_id')), stamp=stamp_s)
+        try:
+            bag.write(self._topics['demo'], msg, int(round(stamp_s * 1e9)))
+        finally:
+            path = bag.close()
+        duration = float(demo.times[-1] - demo.times[0])
+        return True, (f'recorded {self._counts_text(counts)} in {duration:.2f} s; '
+                      f'demonstration of {demo.n_samples} samples, {demo.curve_length:.3f} m '
+                      f'long, published on {self._topics["demo"]}{note}; bag: {path}'), msg
+
+    def _close_incomplete(self) -> None:
+        """Bag thread: close a bag still recording, marked incomplete."""
+        bag, self._bag, self._bag_path = self._bag, None, None
+        if bag is None:
+            return
+        path = bag.close(incomplete_reason='demo_recorder shut down while recording')
+        self.get_logger().warning(f'shut down while recording: the bag {path} is closed, '
+                                  f'marked incomplete, with {self._counts_text(bag.counts)}')
+
+    def destroy_node(self):
+        """Write what was received, close a bag still recording (marked incomplete)."""
+        try:
+            self._io.call(self._close_incomplete)
+        except Exception as exc:  # noqa: BLE001 - still destroy the node
+            self.get_logger().error(f'could not close the bag {self._bag_path}: {exc}')
+        self._io.close()
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Console script `demo_recorder`."""
+    try:
+        return run_node(DemoRecorder, args)
+    except ValueError as exc:
+        print(f'demo_recorder: {exc}', file=sys.stderr)
+        return 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

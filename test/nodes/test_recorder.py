@@ -1,0 +1,253 @@
+"""Tests for the demo_recorder node: what lands in the bag, what is published, failures."""
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+rclpy = pytest.importorskip('rclpy')
+
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from nav_msgs.msg import Path  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rosbags.rosbag2 import Reader  # noqa: E402
+from rosbags.typesys import get_typestore, Stores  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from samlfd_ros.nodes import conversions as cv  # noqa: E402
+from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.recorder import DemoRecorder  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+JOINTS = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
+          'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint']
+DEMO = '/samlfd/demonstration'
+T0 = 5.0  # [s] first header stamp (a sim clock)
+RATE = 100.0  # [Hz]
+
+
+@pytest.fixture(scope='module', autouse=True)
+def domain():
+    """A DDS domain of this module's own, set before any of its contexts initialises."""
+    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+    os.environ['ROS_DOMAIN_ID'] = str(51 + os.getpid() % 48)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    yield
+    for key, value in saved.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+
+
+@pytest.fixture
+def ctx():
+    """A private rclpy context, shut down after the test."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    context.try_shutdown()
+
+
+def wait_for(predicate, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return predicate()
+
+
+def tool_position(t):
+    """A smooth 3-D reach [m] over t in [0, 1.5] s, about 0.3 m long."""
+    u = t / 1.5
+    return np.array([0.4 + 0.2 * u, 0.15 * np.sin(np.pi * u), 0.3 + 0.1 * u ** 2])
+
+
+class Harness:
+    """A recorder, a publisher/client node and a background executor in one context."""
+
+    def __init__(self, context, tmp_path, **params):
+        params.setdefault('output_dir', str(tmp_path / 'bags'))
+        self.recorder = DemoRecorder(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()])
+        self.node = rclpy.create_node('recorder_test_client', context=context)
+        # reliable publishers, as sim_bridge's: the recorder subscribes best effort
+        self.joint_pub = self.node.create_publisher(JointState, '/joint_states', RELIABLE_QOS)
+        self.pose_pub = self.node.create_publisher(PoseStamped, '/tcp_pose', RELIABLE_QOS)
+        self.start_client = self.node.create_client(Trigger, '/demo_recorder/start')
+        self.stop_client = self.node.create_client(Trigger, '/demo_recorder/stop')
+        self.executor = MultiThreadedExecutor(num_threads=3, context=context)
+        self.executor.add_node(self.recorder)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+        assert self.start_client.wait_for_service(timeout_sec=5.0)
+        assert self.stop_client.wait_for_service(timeout_sec=5.0)
+        assert wait_for(lambda: self.joint_pub.get_subscription_count() > 0
+                        and self.pose_pub.get_subscription_count() > 0)
+
+    def call(self, client, timeout=10.0):
+        future = client.call_async(Trigger.Request())
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        assert done.wait(timeout), 'service call timed out'
+        return future.result()
+
+    def start(self):
+        return self.call(self.start_client)
+
+    def stop(self):
+        return self.call(self.stop_client)
+
+    def stream(self, n, stamped=True, frame='base_link'):
+        """Publish n joint states and n tool poses at RATE; return the tool positions."""
+        positions = []
+        for k in range(n):
+            t = k / RATE
+            stamp = T0 + t if stamped else None
+            pos = tool_position(t)
+            positions.append(pos)
+            self.joint_pub.publish(cv.arrays_to_joint_state(JOINTS, np.full(6, t), stamp=stamp))
+            self.pose_pub.publish(cv.arrays_to_pose_stamped(pos, frame_id=frame, stamp=stamp))
+            time.sleep(1.0 / RATE)
+        return np.array(positions)
+
+    def close(self):
+        self.executor.shutdown()
+        self._thread.join(timeout=5.0)
+        self.recorder.destroy_node()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def harness(ctx, tmp_path):
+    made = []
+
+    def make(**params):
+        h = Harness(ctx, tmp_path, **params)
+        made.append(h)
+        return h
+
+    yield make
+    for h in made:
+        h.close()
+
+
+def read_raw(bag):
+    """{topic: [(timestamp_ns, message)]} read with plain rosbags (no bag_io, no rclpy)."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    out = {}
+    with Reader(bag) as reader:
+        for connection, stamp_ns, data in reader.messages():
+            msg = store.deserialize_cdr(data, connection.msgtype)
+            out.setdefault(connection.topic, []).append((stamp_ns, msg))
+        qos = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+    return out, qos
+
+
+def bag_path_of(message):
+    path = message.rsplit(' ', 1)[-1]
+    assert os.path.isdir(path), message
+    return path
+
+
+def test_records_streams_and_publishes_the_demonstration(harness):
+    """Between start and stop every message lands in the bag with its header stamp, and
+    the processed demonstration is stored there (latched) and published latched."""
+    h = harness(storage='mcap', n_samples=120, smoothing_sigma=2.0)
+    started = h.start()
+    assert started.success, started.message
+    n = 150  # 1.5 s at 100 Hz
+    sent = h.stream(n)
+    assert wait_for(lambda: sum(h.recorder.counts().values()) >= 2 * n, timeout=5.0)
+    result = h.stop()
+    assert result.success, result.message
+    bag = bag_path_of(result.message)
+    assert os.path.basename(bag).startswith('demo-')
+
+    messages, qos = read_raw(bag)
+    assert {t: len(v) for t, v in messages.items()} == {
+        '/joint_states': n, '/tcp_pose': n, DEMO: 1}
+    pose_stamps = np.array([s for s, _ in messages['/tcp_pose']])
+    np.testing.assert_array_equal(pose_stamps, np.round((T0 + np.arange(n) / RATE) * 1e9))
+    raw = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
+                    for _, m in messages['/tcp_pose']])
+    np.testing.assert_array_equal(raw, sent)
+    assert qos[DEMO][0].durability.name == 'TRANSIENT_LOCAL'
+
+    stored = messages[DEMO][0][1]
+    demo = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z]
+                     for p in stored.poses])
+    assert demo.shape == (120, 3)
+    assert stored.header.frame_id == 'base_link'
+    # smoothing keeps the endpoints and arc-length resampling starts and ends on them
+    np.testing.assert_allclose(demo[[0, -1]], sent[[0, -1]], atol=1e-12)
+    steps = np.linalg.norm(np.diff(demo, axis=0), axis=1)
+    np.testing.assert_allclose(steps, steps.mean(), rtol=0.05)
+
+    got = []
+    late = h.node.create_subscription(Path, DEMO, got.append, LATCHED_QOS)
+    assert wait_for(lambda: got, timeout=5.0), 'the latched demonstration never arrived'
+    np.testing.assert_allclose(cv.path_to_arrays(got[0]).positions, demo, atol=0)
+    h.node.destroy_subscription(late)
+
+
+def test_refusals_say_why_and_lose_nothing(harness):
+    """Stop while idle, start while recording and a too-short demonstration answer
+    success=false with a reason; the short recording's raw bag is still written and kept.
+    Zero header stamps are replaced by the node clock."""
+    h = harness(storage='sqlite3', min_samples=10)
+    idle = h.stop()
+    assert not idle.success and 'not recording' in idle.message
+    assert h.start().success
+    again = h.start()
+    assert not again.success and 'already recording' in again.message
+    assert str(h.recorder.bag_path) in again.message
+
+    h.stream(5, stamped=False)
+    assert wait_for(lambda: sum(h.recorder.counts().values()) >= 10, timeout=5.0)
+    short = h.stop()
+    assert not short.success
+    assert 'too short' in short.message and 'min_samples' in short.message
+    assert 'nothing is lost' in short.message and 'kept' in short.message
+    messages, _ = read_raw(bag_path_of(short.message))
+    assert {t: len(v) for t, v in messages.items()} == {'/joint_states': 5, '/tcp_pose': 5}
+    stamps = np.array([s for s, _ in messages['/tcp_pose']])
+    assert np.all(stamps > 0) and np.all(np.diff(stamps) > 0)
+    assert not h.recorder.recording
+
+    # a path that does not move far enough is too short as well
+    assert h.recorder.set_parameters([Parameter('min_length', value=5.0)])[0].successful
+    assert h.start().success
+    h.stream(20)
+    assert wait_for(lambda: sum(h.recorder.counts().values()) >= 40, timeout=5.0)
+    short = h.stop()
+    assert not short.success and 'min_length' in short.message
+    messages, _ = read_raw(bag_path_of(short.message))
+    assert len(messages['/tcp_pose']) == 20
+
+    bad = h.recorder.set_parameters([Parameter('storage', value='zip')])[0]
+    assert not bad.successful and 'zip' in bad.reason
+
+
+def test_shutdown_while_recording_keeps_the_bag_marked_incomplete(ctx, tmp_path):
+    """destroy_node while recording closes the bag, marked incomplete, every message kept."""
+    h = Harness(ctx, tmp_path, storage='mcap')
+    try:
+        assert h.start().success
+        bag = h.recorder.bag_path
+        h.stream(12)
+        assert wait_for(lambda: sum(h.recorder.counts().values()) >= 24, timeout=5.0)
+    finally:
+        h.close()
+    messages, _ = read_raw(bag)
+    assert len(messages['/tcp_pose']) == 12 and len(messages['/joint_states']) == 12
+    with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as stream:
+        meta = yaml.safe_load(stream)['rosbag2_bagfile_information']
+    assert 'shut down while recording' in meta['custom_data']['samlfd.incomplete']
