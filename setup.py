@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """ament_python package setup for samlfd_ros."""
 from glob import glob
 import os

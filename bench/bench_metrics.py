@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Time every metric's batched evaluation against a loop of its per-pair function.
 
 Workload: the SAMLfD grid of one LASA demonstration (Saeghe, T = 1000, 2-D),

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Benchmark of the whole SAMLfD pipeline (issue 2, section 3), fast path vs per-point path.
 
 Prints, for each case, the median wall time of several runs of

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Benchmark the UR5e kinematics: IK success rate on 1000 random poses, path IK time.
 
 Run: .venv/bin/python bench/bench_robot_ik.py

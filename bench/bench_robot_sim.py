@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Benchmark the MuJoCo UR5e: real-time factor at 500 Hz, tracking and freedrive figures.
 
 Run: .venv/bin/python bench/bench_robot_sim.py

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """samlfd_ros: similarity-aware multi-representational LfD (SAMLfD) for the UR5e on ROS 2.
 
 Layers, dependencies pointing downward only:

@@ -1,4 +1,8 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """The offline command line, ``samlfd``: the SAMLfD pipeline without ROS.
+
+Usage::
 
     samlfd run lasa:Saeghe --metric frechet --points 9 --out output/saeghe
     samlfd run demo.csv --representations ja lte --poi end --robust 0.75
@@ -23,7 +27,7 @@ LOG = logging.getLogger('samlfd')
 
 
 def _progress_bar(total: int, enabled: bool):
-    """A tqdm bar fed by SAMLfD's progress(done, total) callback (None when disabled)."""
+    """Return a tqdm bar fed by SAMLfD's progress(done, total) callback (None when disabled)."""
     if not enabled:
         return None, None
     from tqdm import tqdm
@@ -57,7 +61,7 @@ def add_pipeline_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def config_from_args(args) -> SAMLfDConfig:
-    """SAMLfDConfig from parsed pipeline arguments."""
+    """Build a SAMLfDConfig from parsed pipeline arguments."""
     one = (lambda v: None if v is None else (v[0] if len(v) == 1 else tuple(v)))
     return SAMLfDConfig(representations=tuple(args.representations), metric=args.metric,
                         point_of_interest=args.poi, points_per_dim=one(args.points),
@@ -76,7 +80,7 @@ def load_and_prepare(args):
 
 
 def summary_table(samlfd) -> str:
-    """A plain-text table of the regions: share of the grid, mean similarity, delta."""
+    """Return a plain-text table of the regions: share of the grid, mean similarity, delta."""
     r = samlfd.regions
     shares = r.shares()
     rows = [f'{"representation":<16}{"grid share":>12}{"mean S":>10}{"delta":>10}']
@@ -161,7 +165,7 @@ def cmd_list(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The samlfd argument parser (sub-commands run, list, study)."""
+    """Build the samlfd argument parser (sub-commands run, list, study)."""
     parser = argparse.ArgumentParser(
         prog='samlfd', description='SAMLfD: similarity-aware multi-representational LfD.')
     parser.add_argument('-v', '--verbose', action='store_true')

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Locate the package's shared files (config/, urdf/) in a source tree or an install."""
 from pathlib import Path
 import sys

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """The SAMLfD core: numpy, scipy and scikit-learn only (never rclpy, MuJoCo or Pinocchio).
 
 Notation used throughout the core:

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Compiled (numba) kernels behind the batched metrics in :mod:`samlfd_ros.core.metrics`.
 
 Every kernel takes one demonstration ``a`` (T, n) and a batch of reproductions

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """A single demonstration: validated positions, optional timestamps and orientations.
 
 Shapes are time-first: positions ``(T, n)`` with n >= 1 (2-D LASA, 3-D task space,
@@ -176,7 +178,7 @@ class Demonstration:
 
 
 def douglas_peucker_indices(positions: np.ndarray, n_keep: int) -> np.ndarray:
-    """Indices (n_keep,), sorted, of the samples a Douglas-Peucker reduction to N keeps.
+    """Return the indices (n_keep,), sorted, of the samples a Douglas-Peucker reduction to N keeps.
 
     Starting from the two endpoints, repeatedly splits the segment whose farthest
     original sample (perpendicular distance to the chord, in n-D) is largest, until

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """SAMLfD: similarity-aware multi-representational LfD (Hertel & Ahmadzadeh, ICAR 2021).
 
 For a demonstration X (T, n) and representations r = 1..R:
@@ -195,7 +197,7 @@ class Regions:
         return {name: float(c) / len(self.best) for name, c in zip(self.labels, counts)}
 
     def summary(self) -> dict:
-        """A short JSON-able summary: shares, ties, inconclusive share, delta, timings."""
+        """Return a short JSON-able summary: shares, ties, inconclusive share, delta, timings."""
         return {
             'grid_points': int(self.grid.n_points),
             'shares': {k: round(v, 4) for k, v in self.shares().items()},
@@ -275,7 +277,7 @@ class SAMLfD:
         return self.demo.start if self.config.point_of_interest == 'start' else self.demo.end
 
     def make_grid(self) -> Grid:
-        """The grid this configuration describes around the point of interest."""
+        """Return the grid this configuration describes around the point of interest."""
         return make_grid(self.point_of_interest, self.config.points_per_dim,
                          self.config.half_width, self.demo.curve_length)
 

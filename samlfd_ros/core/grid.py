@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Meshgrids of candidate initial (or final) points around a demonstration's endpoint.
 
 A grid has ``k_d`` points along dimension d, spaced evenly over

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Loading demonstrations (.npy, .csv, .h5, LASA) and saving SAMLfD results (.npz, no pickle).
 
 File layouts read by :func:`load_demonstration`:

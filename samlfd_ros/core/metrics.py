@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Similarity metrics between a demonstration and its reproductions (SAMLfD, Sec. III-B).
 
 Notation (as in :mod:`samlfd_ros.core`): the demonstration ``X`` is (T, n), a

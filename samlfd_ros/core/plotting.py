@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Figures of a SAMLfD result, written to image files (matplotlib, headless Agg backend).
 
 Colours follow the paper: JA red, LTE green, and DMP blue; points no representation
@@ -19,7 +21,7 @@ INCONCLUSIVE = '#7f7f7f'
 
 
 def colour_of(name: str, index: int = 0) -> str:
-    """The colour of a representation (paper colours; user ones cycle a palette)."""
+    """Return the colour of a representation (paper colours; user ones cycle a palette)."""
     return COLOURS.get(name, _EXTRA[index % len(_EXTRA)])
 
 
@@ -48,7 +50,7 @@ def _plot_curve(ax, Y, n, **kw):
 
 
 def plot_demonstration(demo, path, title: Optional[str] = None) -> Path:
-    """The demonstration's path (first three dimensions; time on x for 1-D)."""
+    """Plot the demonstration's path (first three dimensions; time on x for 1-D)."""
     X = demo.positions
     fig, ax = _axes_for(demo.n_dims, title or f'demonstration {demo.name}'.strip())
     _plot_curve(ax, X, demo.n_dims, color='k', lw=2, label='demonstration')
@@ -61,7 +63,7 @@ def plot_demonstration(demo, path, title: Optional[str] = None) -> Path:
 
 
 def plot_reproductions(samlfd, points: Sequence, path, title: Optional[str] = None) -> Path:
-    """The demonstration and, from each point, every representation's reproduction.
+    """Plot the demonstration and, from each point, every representation's reproduction.
 
     The representation SAMLfD picks there is drawn solid, the others dashed.
     """
@@ -127,7 +129,7 @@ def plot_similarity_maps(samlfd, path) -> Path:
 
 
 def plot_regions(samlfd, path, resolution: int = 120) -> Path:
-    """The similarity regions: classifier map with grid points (2-D) or voxels (3-D).
+    """Plot the similarity regions: classifier map with grid points (2-D) or voxels (3-D).
 
     For n > 3 (and as an extra view for 3-D, see :func:`plot_region_slices`) the
     classifier is drawn on the plane through the grid centre over the first two axes.

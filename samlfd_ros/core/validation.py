@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Input checks at the edge of the core; every message names the variable and expectation."""
 from typing import Optional, Sequence
 

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """rosbag2 bags written and read with `rosbags`, carrying messages serialized by rclpy.
 
 The bags are ordinary rosbag2 (metadata version 9, as Jazzy writes), so on a full ROS
@@ -76,7 +78,7 @@ def message_type_name(msg_type) -> str:
 
 
 def message_class(type_name: str):
-    """The rclpy message class for a rosbag2 type name like 'nav_msgs/msg/Path'.
+    """Return the rclpy message class for a rosbag2 type name like 'nav_msgs/msg/Path'.
 
     Written here because rosidl_runtime_py (whose get_message does this) has no PyPI wheel.
     """
@@ -105,7 +107,7 @@ def _qos_time(duration: Duration) -> QosTime:
 
 
 def _bag_qos(profile: QoSProfile) -> Qos:
-    """rosbags Qos for an rclpy profile; the enum values are rmw's in both libraries."""
+    """Convert an rclpy profile to a rosbags Qos; the enum values are rmw's in both libraries."""
     return Qos(
         history=QosHistory(int(profile.history)),
         depth=int(profile.depth),
@@ -120,7 +122,7 @@ def _bag_qos(profile: QoSProfile) -> Qos:
 
 
 def qos_from_bag(offered: Iterable[Qos], default_depth: int = 10) -> QoSProfile:
-    """The rclpy profile to replay a topic with, from the QoS its publishers offered.
+    """Return the rclpy profile to replay a topic with, from the QoS its publishers offered.
 
     As `ros2 bag play` adapts it: reliable only if every recorded publisher was reliable
     (a best-effort publisher would not have served a reliable subscriber), transient local
@@ -372,7 +374,7 @@ def read_bag(path: PathLike, topics: Optional[Iterable[str]] = None, raw: bool =
 
 
 def read_demonstration(path: PathLike, topic: str = '/samlfd/demonstration'):
-    """The last nav_msgs/Path on topic in the bag (the recorder's final demonstration)."""
+    """Read the last nav_msgs/Path on topic in the bag (the recorder's final demonstration)."""
     topics = bag_topics(path)
     if topic not in topics:
         raise ValueError(f'bag {path} has no topic {topic!r}; it has {sorted(topics)}')

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """bag_replay: publish every message of a rosbag2 bag at its recorded timing.
 
 Does the job of `ros2 bag play` where rosbag2 is not installed (this environment).

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Plumbing every samlfd_ros node shares: main(), parameters, QoS profiles.
 
 - run_node(factory): the main() of ros2/demos (jazzy), with a MultiThreadedExecutor.
@@ -93,7 +95,7 @@ class ParamSpec:
             list(default) if isinstance(default, tuple) else default)
 
     def descriptor(self) -> ParameterDescriptor:
-        """The rcl_interfaces ParameterDescriptor: description, type, range, read-only."""
+        """Return the rcl_interfaces ParameterDescriptor: description, type, range, read-only."""
         ptype = self.param_type
         desc = ParameterDescriptor(name=self.name, type=ptype.value,
                                    description=self.description, read_only=self.read_only)
@@ -113,7 +115,7 @@ class ParamSpec:
         return desc
 
     def default_value(self) -> Any:
-        """default converted to the declared type (int -> float for DOUBLE, tuple -> list)."""
+        """Return default in the declared type (int -> float for DOUBLE, tuple -> list)."""
         value = self.default
         if self.param_type == Parameter.Type.DOUBLE:
             return float(value)
@@ -142,7 +144,7 @@ class ParamSpec:
 
 
 def with_defaults(specs: Iterable[ParamSpec], defaults: Mapping[str, Any]) -> List[ParamSpec]:
-    """specs with their defaults replaced by defaults (e.g. from load_node_defaults).
+    """Return specs with their defaults replaced by defaults (e.g. from load_node_defaults).
 
     A key in defaults that no spec declares is an error (a typo in the YAML would
     otherwise be ignored silently), and so is a default that fails the spec's check.
@@ -197,7 +199,7 @@ def declare_params(node: Node, specs: Iterable[ParamSpec]) -> Dict[str, Any]:
 
 def validate_params(specs: Iterable[ParamSpec], params: Iterable[Parameter]
                     ) -> SetParametersResult:
-    """The result for add_on_set_parameters_callback: reject any param failing its spec.
+    """Return the result for add_on_set_parameters_callback: reject any param failing its spec.
 
     Parameters not in specs pass. rclpy itself checks types, read-only and descriptor
     ranges (and calls this callback during later declarations too, so read-only is not
@@ -249,7 +251,7 @@ def load_node_defaults(node_name: str, path=None) -> Dict[str, Any]:
 
 def run_node(node_factory: Callable[[], Node], args: Optional[List[str]] = None,
              num_threads: Optional[int] = None) -> int:
-    """main() for every node, as ros2/demos on jazzy, spinning a MultiThreadedExecutor.
+    """Run a node (every node's main()), as ros2/demos on jazzy, with a MultiThreadedExecutor.
 
     rclpy.init(args) (which parses --ros-args), build the node, spin inside try; Ctrl-C
     (KeyboardInterrupt) and a shutdown from outside (ExternalShutdownException) end

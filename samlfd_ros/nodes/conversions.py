@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Message <-> numpy conversions: the one place where ROS messages meet arrays.
 
 Every node converts through this module, so each rule is written (and tested) once.
@@ -109,7 +111,7 @@ def to_duration_msg(seconds: float) -> Duration:
 
 
 def _stamp_msg(stamp: StampLike) -> Time:
-    """A Time message from a StampLike (None means zero: 'no stamp')."""
+    """Return a Time message from a StampLike (None means zero: 'no stamp')."""
     if stamp is None:
         return Time()
     if isinstance(stamp, Time):
@@ -281,7 +283,7 @@ def arrays_to_joint_state(joint_names: Sequence[str], q, dq=None, effort=None,
 # --------------------------------------------------------------------------- JointTrajectory
 
 def _check_times(name: str, times: np.ndarray) -> None:
-    """Times must start at >= 0 and increase strictly (controllers reject anything else)."""
+    """Check times start at >= 0 and increase strictly (controllers reject anything else)."""
     if times.size and times[0] < 0:
         raise ValueError(f'{name} must not be negative, first is {times[0]} s')
     steps = np.diff(times)
@@ -379,7 +381,7 @@ _LEVELS = {
 
 
 def _format_value(value) -> str:
-    """KeyValue values are strings; floats keep full precision (repr) so they parse back."""
+    """Format a KeyValue value (a string); floats keep full precision (repr) so they parse back."""
     if isinstance(value, (float, np.floating)):
         return repr(float(value))
     if isinstance(value, np.ndarray):

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Input checks shared by the robot modules (thin wrappers over samlfd_ros.core.validation)."""
 import numpy as np
 

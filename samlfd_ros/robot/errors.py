@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Exceptions of samlfd_ros.robot; each carries the offending values in its message."""
 from samlfd_ros.core.errors import InvalidInputError, SamlfdError
 

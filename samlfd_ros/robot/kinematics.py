@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Forward and inverse kinematics of the tool frame with Pinocchio.
 
 Notation: ``q`` (n,) joint angles [rad]; poses are of the tool frame (tool0) in the base frame
@@ -60,7 +62,7 @@ class PathIKResult:
 
 
 def pose_to_se3(position, quat_xyzw) -> pin.SE3:
-    """A ``pinocchio.SE3`` from a position (3,) [m] and a quaternion (x, y, z, w)."""
+    """Build a ``pinocchio.SE3`` from a position (3,) [m] and a quaternion (x, y, z, w)."""
     pos = as_float_array('position', position, shape=(3,))
     quat = unit_quaternions('quat', quat_xyzw, ndim=1)
     return pin.SE3(Rotation.from_quat(quat).as_matrix(), pos)
@@ -95,8 +97,11 @@ def fk_pose(robot: RobotModel, q):
 
 
 def jacobian(robot: RobotModel, q) -> np.ndarray:
-    """(6, n) Jacobian of the tool frame: rows (v [m/s], omega [rad/s]) of its origin,
-    expressed in base-frame axes, per unit joint velocity."""
+    """Return the (6, n) Jacobian of the tool frame.
+
+    Rows (v [m/s], omega [rad/s]) of its origin, expressed in base-frame axes, per unit
+    joint velocity.
+    """
     q = joint_vector('q', q, robot, within_limits=False)
     model = robot.pin_model
     data = model.createData()
@@ -164,8 +169,10 @@ class _Solver:
 def ik(robot: RobotModel, position, quat_xyzw, q_seed, *, position_tol: float = 1e-6,
        orientation_tol: float = 1e-6, max_iterations: int = 200, damping: float = 1e-6,
        max_step: float = 1.0, restarts: int = 20, rng_seed: int = 0) -> IKResult:
-    """Joint angles that put the tool frame at ``position`` (3,) [m] with orientation
-    ``quat_xyzw`` in the base frame, starting from ``q_seed`` (n,).
+    """Find joint angles that put the tool frame at a pose.
+
+    The pose is ``position`` (3,) [m] with orientation ``quat_xyzw`` in the base frame;
+    the search starts from ``q_seed`` (n,).
 
     Damped least squares (``damping`` on J J^T), each iteration's joint step capped at
     ``max_step`` [rad], angles clipped to the joint limits, at most ``max_iterations``.

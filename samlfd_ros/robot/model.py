@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Robot descriptions: one URDF per arm, loaded by name into a frozen :class:`RobotModel`.
 
 Both Pinocchio (kinematics) and MuJoCo (simulation) read the same URDF file, so the planner
@@ -86,7 +88,7 @@ class RobotModel:
         return self.pin_model.getFrameId(self.tool_frame)
 
     def urdf_text(self) -> str:
-        """The URDF with ``package://`` URIs replaced by absolute paths (MuJoCo's input)."""
+        """Return the URDF with ``package://`` URIs replaced by absolute paths (MuJoCo's input)."""
         tree = ET.parse(self.urdf_path)
         for mesh in tree.getroot().iter('mesh'):
             mesh.set('filename', resolve_uri(mesh.get('filename', ''), self.package_dirs,
@@ -110,7 +112,7 @@ def resolve_uri(uri: str, package_dirs: Dict[str, Path], relative_to: Path) -> s
 
 
 def example_robot_data_dir() -> Path:
-    """The share directory of the example-robot-data package (pip/cmeel, or robotpkg)."""
+    """Return the share directory of the example-robot-data package (pip/cmeel, or robotpkg)."""
     candidates = []
     if os.environ.get('EXAMPLE_ROBOT_DATA_MODEL_DIR'):
         candidates.append(Path(os.environ['EXAMPLE_ROBOT_DATA_MODEL_DIR']).parent)

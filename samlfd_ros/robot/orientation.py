@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tool orientations along a reproduced path.
 
 Quaternions are in ROS order (x, y, z, w), unit norm; paths are time-first: positions
@@ -16,8 +18,11 @@ from .errors import InvalidInputError
 
 
 def normalized_arc_length(positions) -> np.ndarray:
-    """s (T,): cumulative path length of positions (T, d) divided by the total, s[0] = 0,
-    s[-1] = 1. A path of zero length gets the normalised sample index instead."""
+    """Return s (T,), the normalised arc length of positions (T, d).
+
+    s is the cumulative path length divided by the total, s[0] = 0, s[-1] = 1. A path of
+    zero length gets the normalised sample index instead.
+    """
     positions = as_float_array('positions', positions, ndim=2)
     n_points = positions.shape[0]
     if n_points < 2:
@@ -51,8 +56,10 @@ def slerp(q0, q1, s) -> np.ndarray:
 
 
 def slerp_along_path(positions, q_start, q_end) -> np.ndarray:
-    """Orientations (T, 4) turning from q_start to q_end uniformly in normalised arc length
-    of positions (T, 3)."""
+    """Return orientations (T, 4) turning from q_start to q_end along a path.
+
+    The turn is uniform in normalised arc length of positions (T, 3).
+    """
     return slerp(q_start, q_end, normalized_arc_length(positions))
 
 
@@ -92,8 +99,10 @@ def keep_demo_profile(demo_quats, positions=None, q_start=None, q_end=None) -> n
 
 
 def continuous_signs(quats) -> np.ndarray:
-    """Flip quaternions (T, 4) so that consecutive ones have a non-negative dot product
-    (q and -q are the same rotation; a sign jump would break interpolation downstream)."""
+    """Flip quaternions (T, 4) so that consecutive ones have a non-negative dot product.
+
+    q and -q are the same rotation; a sign jump would break interpolation downstream.
+    """
     quats = unit_quaternions('quats', quats, ndim=2)
     flips = np.where(np.einsum('ij,ij->i', quats[:-1], quats[1:]) < 0.0, -1.0, 1.0)
     return quats * np.concatenate([[1.0], np.cumprod(flips)])[:, None]

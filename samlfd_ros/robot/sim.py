@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """MuJoCo simulation of the arm: position servos, trajectory following and freedrive teaching.
 
 The scene is built from the robot's URDF with ``mujoco.MjSpec`` (the file Pinocchio reads), then
@@ -140,7 +142,7 @@ class Simulator:
         return self.state()
 
     def state(self) -> SimState:
-        """The current :class:`SimState` (copies)."""
+        """Return the current :class:`SimState` (copies)."""
         data = self.data
         pos, quat = self._tool0_in_base()
         return SimState(time=float(data.time), q=data.qpos[self._qpos_adr].copy(),
@@ -157,7 +159,7 @@ class Simulator:
         return self._freedrive
 
     def warnings(self) -> dict:
-        """MuJoCo warnings raised so far: {warning name: count}, only the non-zero ones."""
+        """Return the MuJoCo warnings raised so far: {warning name: count}, non-zero ones only."""
         return {mujoco.mjtWarning(i).name: int(w.number)
                 for i, w in enumerate(self.data.warning) if w.number}
 
@@ -187,8 +189,11 @@ class Simulator:
             mujoco.mj_step(model, data)
 
     def run_for(self, seconds: float, realtime: bool = False, rate: float = 1.0) -> SimState:
-        """Simulate ``seconds`` [s]; as fast as possible, or paced to the wall clock at
-        ``rate`` times real time when ``realtime``. Returns the final state."""
+        """Simulate ``seconds`` [s] and return the final state.
+
+        It runs as fast as possible, or paced to the wall clock at ``rate`` times real time
+        when ``realtime``.
+        """
         seconds = check_positive('seconds', seconds, strict=False)
         n_steps = int(round(seconds / self.timestep))
         if not realtime:
@@ -296,8 +301,9 @@ class Simulator:
             self.hold()
 
     def set_hand_target(self, pos, quat_xyzw=None) -> None:
-        """Move the virtual hand to pos (3,) [m] and quat (x, y, z, w) in the base frame
-        (default orientation: tool0's current one); ``pos=None`` lets go of the arm.
+        """Move the virtual hand to pos (3,) [m] and quat (x, y, z, w) in the base frame.
+
+        The default orientation is tool0's current one; ``pos=None`` lets go of the arm.
 
         The hand's velocity is estimated from its previous target and the simulation time
         since (capped at HAND_MAX_SPEED), so the spring-damper pulls relative to a moving

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Time parameterisation of a joint path under per-joint velocity and acceleration limits.
 
 A joint path is (T, n) [rad], time-first. :func:`time_parameterize` returns timestamps (T,)
@@ -93,9 +95,12 @@ def time_parameterize(q_path, v_max, a_max, speed_scale: float = 1.0,
 
 
 def joint_rates(q_path, times):
-    """Finite differences of a timed joint path, the quantities :func:`time_parameterize`
-    bounds: velocities (T-1, n) [rad/s] between samples and accelerations (T, n) [rad/s^2]
-    at samples, the first and last as from and to rest."""
+    """Return finite differences of a timed joint path.
+
+    These are the quantities :func:`time_parameterize` bounds: velocities (T-1, n) [rad/s]
+    between samples and accelerations (T, n) [rad/s^2] at samples, the first and last as
+    from and to rest.
+    """
     q_path = as_float_array('q_path', q_path, ndim=2)
     times = as_float_array('times', times, shape=(q_path.shape[0],))
     dt = np.diff(times)
@@ -108,8 +113,10 @@ def joint_rates(q_path, times):
 
 
 def _sweep(speed, accel, du, moving):
-    """Intervals dt (T-1,) from path-speed caps (T,) and path accelerations (T,): a forward
-    pass limits speeding up, a backward pass limits braking."""
+    """Return intervals dt (T-1,) from path-speed caps (T,) and path accelerations (T,).
+
+    A forward pass limits speeding up, a backward pass limits braking.
+    """
     n_points = speed.shape[0]
     for k in range(n_points - 1):
         speed[k + 1] = min(speed[k + 1], np.sqrt(speed[k] ** 2 + 2.0 * accel[k] * du[k]))

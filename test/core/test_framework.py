@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests of the SAMLfD framework (samlfd_ros.core.framework)."""
 from dataclasses import replace
 

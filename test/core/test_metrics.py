@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests of samlfd_ros.core.metrics against independent oracles.
 
 Oracles: the ``similaritymeasures`` package, ``scipy.spatial.distance.directed_hausdorff``

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """The core stays pure: it imports with rclpy, MuJoCo and Pinocchio made unimportable."""
 import subprocess
 import sys

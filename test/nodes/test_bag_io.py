@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests for samlfd_ros.nodes.bag_io (rosbag2 bags via rosbags + rclpy serialization)."""
 import numpy as np
 import pytest

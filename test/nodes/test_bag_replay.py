@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests for the bag_replay node: order, timing, QoS and the process entry point."""
 import os
 import subprocess

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests of samlfd_ros.robot.kinematics against independent oracles.
 
 The forward-kinematics oracle is a closed-form DH chain written here, T_i = Rz(theta_i)

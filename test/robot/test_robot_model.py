@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests of samlfd_ros.robot.model: the robot registry and the UR5e description."""
 import numpy as np
 import pinocchio as pin

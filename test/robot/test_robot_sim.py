@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests of samlfd_ros.robot.sim: the MuJoCo UR5e against Pinocchio, tracking, freedrive."""
 import time
 

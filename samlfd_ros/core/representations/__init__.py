@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Single-demonstration LfD representations and their registry.
 
 Built in: ``'lte'`` (Laplacian trajectory editing), ``'ja'`` (jerk-accuracy), ``'dmp'``

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """The representation protocol and the linear fast path (DESIGN.md section 2).
 
 A representation learns from one demonstration ``X`` (T, n) and reproduces it from
@@ -97,7 +99,7 @@ class Representation(ABC):
         return out
 
     def params(self) -> dict:
-        """The representation's parameters (JSON-serialisable), for saving a result."""
+        """Return the representation's parameters (JSON-serialisable), for saving a result."""
         return {}
 
     # -- for subclasses -------------------------------------------------------------

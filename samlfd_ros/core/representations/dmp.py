@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Dynamic movement primitive (DMP), the formulation of Pastor, Hoffmann, Asfour & Schaal 2009.
 
 Per dimension, on normalised time (tau = 1 is the demonstration's duration):

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Jerk-accuracy (JA) model, Meirovitch, Bennequin & Flash 2016.
 
 A reproduction x(t) on normalised time t in [0, 1] minimises, per dimension,

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Laplacian trajectory editing (LTE), Nierhoff, Hirche & Nakamura 2016.
 
 The demonstration X (T, n) is encoded by its Laplacian coordinates Delta = L X,
