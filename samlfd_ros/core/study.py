@@ -52,7 +52,7 @@ import numpy as np
 from . import metrics as metrics_mod
 from .demonstration import Demonstration, RESAMPLE_METHODS
 from .errors import InvalidInputError
-from .framework import SAMLfD, SAMLfDConfig
+from .framework import inconclusive_mask, normalise, Regions, SAMLfD, SAMLfDConfig
 from .io import lasa_shapes, load_lasa
 from .validation import check_choice
 
@@ -609,14 +609,58 @@ class CompareResult:
         return paths
 
 
+def evaluate_chunk(positions: np.ndarray, metric: str, settings: Mapping,
+                   points: np.ndarray) -> np.ndarray:
+    """Raw metric values (g, R) of every representation at grid points (g, n).
+
+    The unit of work when one large grid is split across workers; like
+    :func:`compute_task` a pure function of small inputs.
+    """
+    st = StudySettings.from_dict(settings)
+    demo = Demonstration(np.asarray(positions, dtype=float))
+    s = SAMLfD(demo, st.samlfd_config(metric, demo.curve_length))
+    return np.column_stack([s.evaluate(name, np.asarray(points, dtype=float))
+                            for name in st.representations])
+
+
+def _regions_from_raw(s: SAMLfD, grid, raw: np.ndarray) -> Regions:
+    """Regions from raw values evaluated elsewhere (ties go to the first maximum)."""
+    similarity, raw_range = normalise(raw, s.metric.dissimilarity)
+    best_s = similarity.max(axis=1)
+    return Regions(grid=grid, representations=s.config.representations, raw=raw,
+                   similarity=similarity, best=similarity.argmax(axis=1),
+                   tied=similarity >= best_s[:, None],
+                   inconclusive=inconclusive_mask(similarity, s.config.inconclusive_fraction),
+                   delta=(best_s[:, None] - similarity).sum(axis=0), raw_range=raw_range)
+
+
 def run_compare(shape: str = 'Saeghe', metric: str = 'hausdorff-directed',
-                settings: Optional[StudySettings] = None) -> CompareResult:
-    """Similarity surfaces of JA, LTE, DMP and SAMLfD for one LASA shape and metric."""
+                settings: Optional[StudySettings] = None, workers: Optional[int] = 1,
+                scheduler=None) -> CompareResult:
+    """Similarity surfaces of JA, LTE, DMP and SAMLfD for one LASA shape and metric.
+
+    ``workers=1`` (default) runs :meth:`SAMLfD.compute_regions` here; more workers
+    (None = every core) or a Dask ``scheduler`` split the grid into chunks
+    (:func:`evaluate_chunk`) for large grids, then normalise over the whole grid
+    as the framework does (exact ties then go to the first representation rather
+    than the framework's secondary metric; surfaces and delta are unaffected).
+    """
     st = settings or StudySettings(representations=('ja', 'lte', 'dmp'))
     metrics_mod.get_metric(metric)
     demo = prepare_demo(shape, st)
     s = SAMLfD(demo, st.samlfd_config(metric, demo.curve_length))
-    regions = s.compute_regions()
+    if scheduler is None and workers == 1:
+        regions = s.compute_regions()
+    else:
+        grid = s.make_grid()
+        n_chunks = max(1, min(grid.n_points, 4 * ((os.cpu_count() or 1) if workers is None
+                                                  else int(workers))))
+        chunks = np.array_split(grid.points, n_chunks)
+        settings_dict = st.to_dict()
+        raws = run_tasks(evaluate_chunk,
+                         [(demo.positions, metric, settings_dict, c) for c in chunks],
+                         workers=workers, scheduler=scheduler)
+        regions = _regions_from_raw(s, grid, np.vstack(raws))
     delta = {name: float(d) for name, d in zip(regions.representations, regions.delta)}
     return CompareResult(shape=shape, metric=metric, settings=st, regions=regions, delta=delta)
 
@@ -709,7 +753,8 @@ def cmd_metric_bias(args) -> int:
 def cmd_compare(args) -> int:
     """``samlfd study compare``: surfaces and accumulated differences for one shape, metric."""
     st = _settings_from_args(args, args.representations)
-    result = run_compare(args.shape, args.metric, st)
+    result = run_compare(args.shape, args.metric, st, workers=args.workers,
+                         scheduler=args.scheduler)
     out = args.out or os.path.join('output', 'study', f'compare_{args.shape}_{args.metric}')
     paths = result.write(out)
     print(f'{args.shape}, {args.metric}, {result.regions.grid.n_points} grid points: '
@@ -765,10 +810,14 @@ def add_study_parser(sub) -> None:
     cp.add_argument('--out', default=None,
                     help='folder (default output/study/compare_<shape>_<metric>)')
     _add_common(cp, ('ja', 'lte', 'dmp'))
+    cp.add_argument('--workers', type=int, default=1,
+                    help='split the grid over N local processes (default 1: in-process)')
+    cp.add_argument('--scheduler', default=None,
+                    help='a Dask scheduler address tcp://HOST:PORT to evaluate the grid on')
     cp.set_defaults(func=cmd_compare)
 
 
 __all__ = ['CompareResult', 'MetricBiasResult', 'StudySettings', 'add_study_parser',
-           'compute_task', 'decide', 'paper_metrics', 'plot_metric_bias', 'plot_surfaces',
-           'prepare_demo', 'run_compare', 'run_metric_bias', 'run_tasks',
+           'compute_task', 'decide', 'evaluate_chunk', 'paper_metrics', 'plot_metric_bias',
+           'plot_surfaces', 'prepare_demo', 'run_compare', 'run_metric_bias', 'run_tasks',
            'single_pattern_shapes']

@@ -1,0 +1,240 @@
+"""Tests of the paper's LASA studies (samlfd_ros.core.study; Hertel & Ahmadzadeh, ICAR 2021)."""
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from samlfd_ros import cli
+from samlfd_ros.core import study
+from samlfd_ros.core.errors import InvalidInputError
+from samlfd_ros.core.framework import SAMLfD
+from samlfd_ros.core.metrics import available_metrics
+
+SHAPES = ['Saeghe', 'Angle']
+METRICS = ['sse', 'dtw', 'curvature']
+PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
+
+
+class Counter:
+    """Wraps compute_task and counts the calls (in-process runs only)."""
+
+    def __init__(self, fn, fail_after=None):
+        self.fn, self.calls, self.fail_after = fn, 0, fail_after
+
+    def __call__(self, *args):
+        if self.fail_after is not None and self.calls >= self.fail_after:
+            raise KeyboardInterrupt('simulated interruption')
+        self.calls += 1
+        return self.fn(*args)
+
+
+@pytest.fixture(scope='module')
+def cold(tmp_path_factory):
+    """A cold in-process run of the 2 x 3 study, with its output folder."""
+    out = tmp_path_factory.mktemp('metric_bias')
+    result = study.run_metric_bias(out, shapes=SHAPES, metrics=METRICS, workers=1)
+    return out, result
+
+
+@pytest.fixture(scope='module')
+def cluster():
+    """A two-worker Dask LocalCluster in separate processes (as a real cluster)."""
+    distributed = pytest.importorskip('dask.distributed')
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as c:
+        yield c
+
+
+def _assert_png(path):
+    """A valid PNG that decodes to a non-blank image of a few hundred pixels a side."""
+    from matplotlib.image import imread
+    assert path.read_bytes()[:8] == PNG_MAGIC and path.stat().st_size > 3000
+    img = imread(path)
+    assert min(img.shape[:2]) >= 200 and img[..., :3].std() > 0.05
+
+
+def _assert_same_result(a, b):
+    assert a.shapes == b.shapes and a.metrics == b.metrics
+    assert np.array_equal(a.labels, b.labels)
+    assert np.array_equal(a.similarity, b.similarity)
+    assert np.array_equal(a.raw, b.raw)
+    assert a.to_csv() == b.to_csv()
+
+
+def test_cold_resumed_and_cluster_runs_give_the_same_table(cold, cluster, monkeypatch):
+    """A resumed run recomputes nothing; cluster and process-pool runs equal the cold run."""
+    out, first = cold
+    assert len(first.computed) == len(SHAPES) * len(METRICS) and not first.cached
+    counter = Counter(study.compute_task)
+    monkeypatch.setattr(study, 'compute_task', counter)
+    resumed = study.run_metric_bias(out, shapes=SHAPES, metrics=METRICS, workers=1)
+    assert counter.calls == 0
+    assert not resumed.computed and len(resumed.cached) == len(SHAPES) * len(METRICS)
+    _assert_same_result(first, resumed)
+    monkeypatch.undo()
+    on_cluster = study.run_metric_bias(None, shapes=SHAPES, metrics=METRICS,
+                                       scheduler=cluster.scheduler_address)
+    assert len(on_cluster.computed) == len(SHAPES) * len(METRICS)
+    _assert_same_result(first, on_cluster)
+    pooled = study.run_metric_bias(None, shapes=SHAPES, metrics=METRICS[:1], workers=2)
+    assert np.array_equal(pooled.raw, first.raw[:, :1])
+    assert np.array_equal(pooled.labels, first.labels[:, :1])
+
+
+def test_an_interrupted_run_resumes_where_it_stopped(tmp_path, monkeypatch):
+    """After an interruption the finished tasks are cached (no partial files) and not redone."""
+    counter = Counter(study.compute_task, fail_after=2)
+    monkeypatch.setattr(study, 'compute_task', counter)
+    with pytest.raises(KeyboardInterrupt):
+        study.run_metric_bias(tmp_path, shapes=SHAPES, metrics=METRICS[:2], workers=1)
+    files = list((tmp_path / 'cache').rglob('*'))
+    assert len([f for f in files if f.suffix == '.npz']) == 2
+    assert not [f for f in files if f.suffix == '.tmp']
+    counter = Counter(study.compute_task.fn)
+    monkeypatch.setattr(study, 'compute_task', counter)
+    result = study.run_metric_bias(tmp_path, shapes=SHAPES, metrics=METRICS[:2], workers=1)
+    assert counter.calls == 2 and len(result.cached) == 2
+
+
+def test_cache_is_keyed_by_the_settings(tmp_path):
+    """Other samples or grid -> another cache folder; the decision margin alone does not."""
+    base = study.StudySettings()
+    assert study.StudySettings(decision_margin=0.3).task_hash() == base.task_hash()
+    assert study.StudySettings(hausdorff='symmetric').task_hash() == base.task_hash()
+    for other in (study.StudySettings(samples=None), study.StudySettings(points_per_dim=5),
+                  study.StudySettings(half_width_fraction=0.1),
+                  study.StudySettings(representation_params={'ja': {'lam': 10.0}})):
+        assert other.task_hash() != base.task_hash()
+    study.run_metric_bias(tmp_path, shapes=SHAPES[:1], metrics=['sse'], workers=1,
+                          settings=study.StudySettings(points_per_dim=3))
+    again = study.run_metric_bias(tmp_path, shapes=SHAPES[:1], metrics=['sse'], workers=1,
+                                  settings=study.StudySettings(points_per_dim=4))
+    assert len(again.computed) == 1
+    assert len(list((tmp_path / 'cache').iterdir())) == 2
+
+
+def _shares_from_similarity(similarity, fraction=0.1):
+    """Independent labels from the normalised similarities (G, 2): ja, lte or inconclusive."""
+    ja, lte = similarity[..., 0], similarity[..., 1]
+    hi, lo = np.maximum(ja, lte), np.minimum(ja, lte)
+    inconclusive = lo >= (1 - fraction) * hi
+    label = np.where(inconclusive, 2, np.where(ja > lte, 0, 1))
+    return label
+
+
+def test_table_rows_sum_to_100_and_decisions_follow_from_the_shares(cold):
+    """Every row sums to 100 %, has shapes x 81 points, and its decision obeys the rule."""
+    out, result = cold
+    labels = _shares_from_similarity(result.similarity)
+    assert np.array_equal(labels, result.labels)
+    margin = result.settings.decision_margin
+    rows = result.table()
+    assert [r['metric'] for r in rows] == METRICS
+    for m, row in enumerate(rows):
+        lab = labels[:, m].ravel()
+        assert row['points'] == len(SHAPES) * 81 == lab.size
+        ja, lte, inc = (np.mean(lab == k) for k in range(3))
+        assert row['ja'] == pytest.approx(ja) and row['lte'] == pytest.approx(lte)
+        assert row['inconclusive'] == pytest.approx(inc)
+        assert row['ja'] + row['lte'] + row['inconclusive'] == pytest.approx(1.0)
+        expected = 'JA' if ja - lte > margin else 'LTE' if lte - ja > margin else 'Either'
+        assert row['decision'] == expected
+    # SSE rewards convergence to the demonstration: JA must win it (the paper's finding).
+    assert rows[0]['decision'] == 'JA'
+
+
+def test_outputs_are_written(cold):
+    """table.md / table.csv / settings.json / a non-trivial PNG figure are written."""
+    out, result = cold
+    paths = result.write(out)
+    md = paths['markdown'].read_text().splitlines()
+    assert len(md) == 2 + len(METRICS) and md[0].startswith('| metric |')
+    with open(paths['csv']) as f:
+        rows = list(csv.DictReader(f))
+    assert [r['metric'] for r in rows] == METRICS
+    for r in rows:
+        total = sum(float(r[k]) for k in ('ja_percent', 'lte_percent', 'inconclusive_percent'))
+        assert total == pytest.approx(100.0)
+        assert int(r['points']) == len(SHAPES) * 81
+    record = json.loads(paths['settings'].read_text())
+    assert record['settings']['samples'] == 100
+    assert record['settings']['resample_method'] == 'douglas-peucker'
+    assert record['settings']['hausdorff'] == 'directed'
+    assert record['shapes'] == SHAPES and record['metrics'] == METRICS
+    _assert_png(paths['figure'])
+
+
+def test_compare_surfaces_and_delta(tmp_path, cluster):
+    """delta_rep equals sum (max_r S_r - S_rep) from Regions.similarity; surfaces are written."""
+    st = study.StudySettings(representations=('ja', 'lte', 'dmp'))
+    result = study.run_compare('Saeghe', 'hausdorff-directed', st)
+    demo = study.prepare_demo('Saeghe', st)
+    regions = SAMLfD(demo, st.samlfd_config('hausdorff-directed',
+                                            demo.curve_length)).compute_regions()
+    S = regions.similarity
+    expected = {name: float(np.sum(S.max(axis=1) - S[:, j]))
+                for j, name in enumerate(('ja', 'lte', 'dmp'))}
+    assert result.delta == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert np.allclose(result.samlfd, S.max(axis=1))
+    paths = result.write(tmp_path)
+    _assert_png(paths['figure'])
+    saved = json.loads(paths['json'].read_text())
+    assert saved['delta'] == pytest.approx(expected)
+    chunked = study.run_compare('Saeghe', 'hausdorff-directed', st,
+                                scheduler=cluster.scheduler_address)
+    assert np.array_equal(chunked.similarity, result.similarity)
+    assert chunked.delta == pytest.approx(result.delta, rel=1e-12, abs=1e-12)
+
+
+def test_cli_metric_bias_and_compare(tmp_path, capsys):
+    """`samlfd study metric-bias` and `samlfd study compare` return 0 and write their files."""
+    out = tmp_path / 'mb'
+    code = cli.main(['study', 'metric-bias', '--shapes', 'Saeghe', '--metrics', 'sse',
+                     'endpoint', '--out', str(out), '--workers', '1', '--no-progress'])
+    assert code == 0
+    assert (out / 'table.md').is_file() and (out / 'table.csv').is_file()
+    assert (out / 'metric_bias.png').is_file()
+    assert 'endpoint' in capsys.readouterr().out
+    code = cli.main(['study', 'compare', '--shape', 'Angle', '--metric', 'frechet',
+                     '--points', '5', '--out', str(tmp_path / 'cmp')])
+    assert code == 0 and (tmp_path / 'cmp' / 'surfaces.png').is_file()
+    assert cli.main(['study', 'metric-bias', '--shapes', 'Nope', '--out', str(out)]) == 2
+
+
+def test_paper_setup():
+    """26 single-pattern shapes; eleven metrics with exactly one Hausdorff variant."""
+    shapes = study.single_pattern_shapes()
+    assert len(shapes) == 26 and not [s for s in shapes if s.startswith('Multi_Models')]
+    for variant, key in (('directed', 'hausdorff-directed'), ('symmetric', 'hausdorff')):
+        ms = study.paper_metrics(variant)
+        assert len(ms) == 11 and set(ms) <= set(available_metrics())
+        assert [m for m in ms if m.startswith('hausdorff')] == [key]
+    with pytest.raises(InvalidInputError):
+        study.paper_metrics('both')
+
+
+@pytest.mark.parametrize('shares, expected', [
+    ({'ja': 0.8, 'lte': 0.1}, 'JA'),
+    ({'ja': 0.1, 'lte': 0.5}, 'LTE'),
+    ({'ja': 0.3, 'lte': 0.25}, 'Either'),
+    ({'ja': 0.0, 'lte': 0.0}, 'Either'),
+    ({'ja': 0.2, 'lte': 0.1}, 'Either'),  # a lead of exactly the margin is not enough
+])
+def test_decision_rule(shares, expected):
+    """The leader must beat the runner-up by more than the margin, else 'Either'."""
+    assert study.decide(shares, ('ja', 'lte'), 0.1) == expected
+
+
+def test_settings_round_trip_and_validation():
+    """to_dict/from_dict round-trips; unknown keys and bad values raise naming them."""
+    st = study.StudySettings(samples=None, representation_params={'ja': {'lam': 20.0}})
+    assert study.StudySettings.from_dict(st.to_dict()) == st
+    with pytest.raises(InvalidInputError, match='unknown study setting'):
+        study.StudySettings.from_dict({'grid': 9})
+    with pytest.raises(InvalidInputError):
+        study.StudySettings(representations=('ja',))
+    with pytest.raises(InvalidInputError):
+        study.StudySettings(samples=2)
+    with pytest.raises(InvalidInputError):
+        study.run_metric_bias(None, shapes=['Saeghe'], metrics=['nope'], workers=1)
