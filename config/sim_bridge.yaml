@@ -1,0 +1,14 @@
+# sim_bridge: the MuJoCo UR5e as a ROS 2 robot (joint states, tool0 pose, /clock, trajectories,
+# freedrive teaching). Loaded by the node itself as its defaults; also usable as a --params-file.
+sim_bridge:
+  ros__parameters:
+    robot: ur5e                 # model to simulate (ur5e, ur5)
+    timestep: 0.002             # [s] physics step (500 Hz)
+    publish_rate: 250.0         # [Hz] of simulation time: /joint_states, /tcp_pose, /clock
+    rate_factor: 1.0            # [-] simulated seconds per wall second; settable at run time
+    frame_id: base_link         # frame of /tcp_pose and of accepted hand targets
+    publish_clock: true         # publish simulation time on /clock (for use_sim_time)
+    joint_states_topic: /joint_states
+    tcp_pose_topic: /tcp_pose
+    trajectory_topic: /scaled_joint_trajectory_controller/joint_trajectory
+    hand_target_topic: /teach/hand_target

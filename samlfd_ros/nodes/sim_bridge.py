@@ -1,0 +1,375 @@
+"""sim_bridge: the MuJoCo UR5e as a ROS 2 robot (a stand-in for the UR driver).
+
+Interfaces (DESIGN.md section 4):
+
+    /joint_states (sensor_msgs/JointState)      all six joints: position, velocity, effort
+    /tcp_pose (geometry_msgs/PoseStamped)       tool0 in base_link
+    /clock (rosgraph_msgs/Clock)                simulation time, for use_sim_time nodes
+    /scaled_joint_trajectory_controller/joint_trajectory (trajectory_msgs/JointTrajectory)
+                                                followed as ros2_control's controller does
+    /teach/hand_target (geometry_msgs/PoseStamped)   where the virtual hand pulls tool0
+    ~/set_freedrive (std_srvs/SetBool)          kinesthetic teaching on / off
+    ~/reset (std_srvs/Trigger)                  back to home, at rest, servos on
+
+Time: every header stamp and /clock carry simulation time, which starts at 0 and never
+goes backwards (a reset keeps counting). The physics runs in its own thread, paced so
+that one wall second simulates `rate_factor` seconds; `publish_rate` is in simulation
+time (at rate_factor 4 a 250 Hz stream arrives at 1000 messages per wall second).
+
+Trajectories: joints are matched by name (a subset holds the others); a header stamp of
+zero starts the trajectory on receipt, a later stamp (simulation time) starts it exactly
+then, as joint_trajectory_controller does, so a client can align its clock with the arm.
+A trajectory with unknown joints, NaN, non-increasing times, positions outside the
+limits, no points, or arriving while freedrive is on is rejected with a logged reason and
+the arm keeps doing what it did.
+
+Every access to the Simulator holds one lock: the physics thread and the callbacks
+(executor threads) never touch MuJoCo at the same time.
+
+Run:  sim_bridge --ros-args -p rate_factor:=4.0
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+import sys
+import threading
+import time
+from typing import List, Optional
+
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from samlfd_ros.nodes import conversions as cv
+from samlfd_ros.nodes.common import (declare_params, load_node_defaults, ParamSpec,
+                                     RELIABLE_QOS, run_node, validate_params, with_defaults)
+
+NODE_NAME = 'sim_bridge'
+
+#: Parameters; the defaults here are fallbacks, config/sim_bridge.yaml sets them.
+PARAMS = [
+    ParamSpec('robot', 'ur5e', 'Robot model to simulate', choices=('ur5e', 'ur5'),
+              read_only=True),
+    ParamSpec('timestep', 0.002, 'Physics time step [s]', range=(0.0005, 0.01, 0.0),
+              read_only=True),
+    ParamSpec('publish_rate', 250.0, 'Rate of /joint_states, /tcp_pose and /clock, in '
+              'simulation time [Hz]', range=(1.0, 1000.0, 0.0), read_only=True),
+    ParamSpec('rate_factor', 1.0, 'Simulated seconds per wall second (4.0 = four times '
+              'faster than real time); settable at run time [-]', range=(0.01, 100.0, 0.0)),
+    ParamSpec('frame_id', 'base_link', 'Frame of /tcp_pose and of accepted hand targets',
+              read_only=True),
+    ParamSpec('publish_clock', True, 'Publish simulation time on /clock', read_only=True),
+    ParamSpec('joint_states_topic', '/joint_states', 'Joint state output '
+              '(sensor_msgs/JointState)', read_only=True),
+    ParamSpec('tcp_pose_topic', '/tcp_pose', 'tool0 pose output (geometry_msgs/PoseStamped)',
+              read_only=True),
+    ParamSpec('trajectory_topic', '/scaled_joint_trajectory_controller/joint_trajectory',
+              'Trajectory input (trajectory_msgs/JointTrajectory), as the UR driver',
+              read_only=True),
+    ParamSpec('hand_target_topic', '/teach/hand_target', 'Virtual hand target in freedrive '
+              '(geometry_msgs/PoseStamped; an all-zero quaternion keeps the orientation)',
+              read_only=True),
+]
+
+# The stream topics are published reliable (as ros2_control's joint_state_broadcaster):
+# a reliable publisher serves reliable and best-effort subscribers alike, whereas a
+# best-effort one would silently not match a reliable subscriber (e.g. a recorder).
+STREAM_QOS = RELIABLE_QOS
+
+# /clock: only the newest time matters, so depth 1; reliable so that it also matches a
+# reliable subscriber, while rclpy's TimeSource subscribes best effort.
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+
+_MAX_LAG = 0.1  # [s] wall: behind schedule by more than this, stop catching up (re-anchor)
+
+
+@dataclass(frozen=True)
+class _PendingTrajectory:
+    """A checked trajectory waiting for its header stamp (simulation time) to come."""
+
+    start: float               # [s] simulation clock
+    joint_names: List[str]
+    times: np.ndarray          # (K,) [s] from start
+    positions: np.ndarray      # (K, m) [rad]
+    velocities: Optional[np.ndarray]
+
+
+class SimBridge(Node):
+    """Runs the Simulator in a paced thread and exposes it over ROS; see the module docstring.
+
+    SimBridge(**kwargs) passes kwargs to Node (context, parameter_overrides, ...). The
+    physics thread starts in __init__ (autostart=False leaves it to start()).
+    """
+
+    def __init__(self, autostart: bool = True, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        # Heavy imports here, not at module import: `--help`-style checks stay light.
+        from samlfd_ros.robot.sim import Simulator
+        self._specs = with_defaults(PARAMS, load_node_defaults(NODE_NAME))
+        params = declare_params(self, self._specs)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._rate_factor = float(params['rate_factor'])
+        self._frame_id = params['frame_id']
+
+        self._lock = threading.Lock()  # guards the Simulator and everything below
+        self._sim = Simulator(params['robot'], timestep=params['timestep'])
+        self.robot = self._sim.robot
+        self.joint_names = list(self.robot.joint_names)
+        self._time_offset = 0.0  # [s] simulation time accumulated before the last reset
+        self._pending: Optional[_PendingTrajectory] = None
+        self._steps_per_publish = max(1, int(round(
+            1.0 / (params['publish_rate'] * self._sim.timestep))))
+
+        self._js_pub = self.create_publisher(JointState, params['joint_states_topic'],
+                                             STREAM_QOS)
+        self._tcp_pub = self.create_publisher(PoseStamped, params['tcp_pose_topic'],
+                                              STREAM_QOS)
+        self._clock_pub = (self.create_publisher(Clock, '/clock', CLOCK_QOS)
+                           if params['publish_clock'] else None)
+        # Commands and services share one group: each runs to completion before the next,
+        # so a reset cannot interleave with a trajectory being installed.
+        group = MutuallyExclusiveCallbackGroup()
+        # Trajectories must all arrive (reliable); volatile, since an old one is stale.
+        self.create_subscription(JointTrajectory, params['trajectory_topic'],
+                                 self._on_trajectory, RELIABLE_QOS, callback_group=group)
+        # Hand targets are commands too: reliable, so a slow subscriber drops none.
+        self.create_subscription(PoseStamped, params['hand_target_topic'],
+                                 self._on_hand_target, RELIABLE_QOS, callback_group=group)
+        self.create_service(SetBool, '~/set_freedrive', self._on_set_freedrive,
+                            callback_group=group)
+        self.create_service(Trigger, '~/reset', self._on_reset, callback_group=group)
+
+        self._stop = threading.Event()
+        self._thread: Optional[threading.Thread] = None
+        self._wall_started: Optional[float] = None
+        self._sim_started = 0.0
+        self.get_logger().info(
+            f'simulating {self.robot.name} at {1.0 / self._sim.timestep:g} Hz, publishing '
+            f'at {params["publish_rate"]:g} Hz sim time, rate_factor {self._rate_factor:g}')
+        if autostart:
+            self.start()
+
+    # ------------------------------------------------------------------ public helpers
+
+    def start(self) -> None:
+        """Start the physics thread (once)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name='sim_bridge_physics',
+                                            daemon=True)
+            self._thread.start()
+
+    def sim_time(self) -> float:
+        """Current simulation clock [s] (continuous over resets)."""
+        with self._lock:
+            return self._time_offset + self._sim.time
+
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall second since the physics thread started."""
+        if self._wall_started is None:
+            return 0.0
+        wall = time.monotonic() - self._wall_started
+        return (self.sim_time() - self._sim_started) / wall if wall > 0 else 0.0
+
+    def destroy_node(self):
+        """Stop the physics thread before the publishers go away; log the achieved pace."""
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+            summary = (f'simulated {self.sim_time():.2f} s, real-time factor '
+                       f'{self.real_time_factor():.2f} (asked {self._rate_factor:g})')
+            if self.context.ok():
+                self.get_logger().info(summary)
+            else:  # after Ctrl-C the context is gone and /rosout with it
+                print(f'[{self.get_name()}] {summary}', file=sys.stderr)
+        return super().destroy_node()
+
+    # ------------------------------------------------------------------ parameters
+
+    def _on_set_parameters(self, params):
+        result = validate_params(self._specs, params)
+        if result.successful:
+            for param in params:
+                if param.name == 'rate_factor':
+                    self._rate_factor = float(param.value)
+        return result
+
+    # ------------------------------------------------------------------ physics thread
+
+    def _run(self) -> None:
+        """Step, publish, sleep until the wall time that simulation time is due."""
+        dt = self._sim.timestep
+        anchor_wall = time.monotonic()
+        anchor_sim = self.sim_time()
+        anchor_rate = self._rate_factor
+        self._wall_started, self._sim_started = anchor_wall, anchor_sim
+        try:
+            while not self._stop.is_set() and self.context.ok():
+                with self._lock:
+                    self._advance(self._steps_per_publish, dt)
+                    state = self._sim.state()
+                    now = self._time_offset + state.time
+                self._publish(state, now)
+                rate = self._rate_factor
+                if rate != anchor_rate:  # a new rate applies from here, without a jump
+                    anchor_wall, anchor_sim, anchor_rate = time.monotonic(), now, rate
+                due = anchor_wall + (now - anchor_sim) / rate
+                lag = due - time.monotonic()
+                if lag > 0:
+                    self._stop.wait(lag)
+                elif lag < -_MAX_LAG:
+                    # The machine cannot keep this pace: run as fast as it can from here
+                    # rather than simulate a burst to catch up.
+                    anchor_wall, anchor_sim = time.monotonic(), now
+        except Exception as exc:  # noqa: BLE001 - a dead physics thread must say why
+            self.get_logger().error(f'physics thread stopped: {exc!r}')
+
+    def _advance(self, n_steps: int, dt: float) -> None:
+        """Step n_steps, starting a pending trajectory at its stamp (lock held)."""
+        pending = self._pending
+        if pending is not None:
+            now = self._time_offset + self._sim.time
+            k = int(math.ceil((pending.start - now) / dt - 1e-6))
+            if k < n_steps:
+                if k > 0:
+                    self._sim.step(k)
+                    n_steps -= k
+                self._pending = None
+                self._install(pending.joint_names, pending.times, pending.positions,
+                              pending.velocities)
+        self._sim.step(n_steps)
+
+    def _publish(self, state, now: float) -> None:
+        stamp = cv.to_time_msg(now)
+        self._js_pub.publish(cv.arrays_to_joint_state(
+            self.joint_names, state.q, state.dq, state.effort, stamp=stamp))
+        self._tcp_pub.publish(cv.arrays_to_pose_stamped(
+            state.tool0_pos, state.tool0_quat, frame_id=self._frame_id, stamp=stamp))
+        if self._clock_pub is not None:
+            self._clock_pub.publish(Clock(clock=stamp))
+
+    # ------------------------------------------------------------------ trajectories
+
+    def _check_trajectory(self, msg: JointTrajectory):
+        """(names, times, positions, velocities) of a valid msg; raises ValueError why not."""
+        names, times, positions, velocities = cv.joint_trajectory_to_arrays(msg)
+        unknown = [n for n in names if n not in self.joint_names]
+        if unknown:
+            raise ValueError(f'unknown joint(s) {unknown}; this arm has {self.joint_names}')
+        if len(set(names)) != len(names):
+            raise ValueError(f'joint_names repeat a joint: {names}')
+        columns = [self.joint_names.index(n) for n in names]
+        lower = self.robot.limits.lower[columns]
+        upper = self.robot.limits.upper[columns]
+        bad = np.argwhere((positions < lower) | (positions > upper))
+        if bad.size:
+            k, j = (int(i) for i in bad[0])
+            raise ValueError(f'point {k}: {names[j]} = {positions[k, j]:.4g} rad is outside '
+                             f'[{lower[j]:.4g}, {upper[j]:.4g}]')
+        return names, times, positions, velocities
+
+    def _install(self, names, times, positions, velocities) -> bool:
+        """Hand a checked trajectory to the Simulator (lock held); False if it refused."""
+        try:
+            self._sim.set_trajectory(names, times, positions, velocities)
+        except ValueError as exc:  # InvalidInputError is a ValueError
+            self.get_logger().warning(f'trajectory rejected: {exc}')
+            return False
+        return True
+
+    def _on_trajectory(self, msg: JointTrajectory) -> None:
+        try:
+            names, times, positions, velocities = self._check_trajectory(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'trajectory rejected: {exc}')
+            return
+        start = cv.to_seconds(msg.header.stamp)
+        with self._lock:
+            if self._sim.freedrive:
+                self.get_logger().warning('trajectory rejected: freedrive is on')
+                return
+            now = self._time_offset + self._sim.time
+            if start > now:
+                # Replaces any earlier pending one, as a newer goal does in ros2_control.
+                self._pending = _PendingTrajectory(start, names, times, positions,
+                                                   velocities)
+                accepted = True
+            else:
+                if start > 0.0:
+                    self.get_logger().warning(
+                        f'trajectory stamped {now - start:.3f} s in the past: starting now')
+                self._pending = None
+                accepted = self._install(names, times, positions, velocities)
+        if accepted:
+            self.get_logger().info(
+                f'trajectory accepted: {len(times)} points over {times[-1]:.2f} s for '
+                f'{len(names)} joints' + (f', starting at {start:.3f} s' if start > now
+                                          else ''))
+
+    # ------------------------------------------------------------------ teaching, reset
+
+    def _on_hand_target(self, msg: PoseStamped) -> None:
+        pos, quat, frame, _ = cv.pose_stamped_to_arrays(msg)
+        if frame not in ('', self._frame_id):
+            self.get_logger().warning(
+                f'hand target ignored: frame {frame!r}, expected {self._frame_id!r}')
+            return
+        if not np.all(np.isfinite(pos)) or not np.all(np.isfinite(quat)):
+            self.get_logger().warning('hand target ignored: NaN or inf in the pose')
+            return
+        norm = float(np.linalg.norm(quat))
+        if norm == 0.0:
+            quat = None  # "no orientation": the hand keeps tool0's current one
+        elif abs(norm - 1.0) > 1e-3:
+            self.get_logger().warning(f'hand target ignored: quaternion norm {norm:.4g}')
+            return
+        with self._lock:
+            if not self._sim.freedrive:
+                self.get_logger().warning('hand target ignored: freedrive is off',
+                                          throttle_duration_sec=5.0)
+                return
+            self._sim.set_hand_target(pos, quat)
+
+    def _on_set_freedrive(self, request: SetBool.Request, response: SetBool.Response):
+        with self._lock:
+            self._pending = None
+            self._sim.set_freedrive(request.data)
+        response.success = True
+        response.message = 'freedrive on: servos off, gravity compensated' if request.data \
+            else 'freedrive off: holding the current position'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
+        with self._lock:
+            warnings = self._sim.warnings()  # reset clears them
+            self._time_offset += self._sim.time  # the clock keeps counting
+            self._pending = None
+            self._sim.reset()
+        response.success = True
+        response.message = 'reset to home, at rest, servos on'
+        if warnings:
+            response.message += f' (MuJoCo warnings before: {warnings})'
+        self.get_logger().info(response.message)
+        return response
+
+
+def main(args=None) -> int:
+    """Console script `sim_bridge`."""
+    try:
+        return run_node(SimBridge, args)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f'{NODE_NAME}: {exc}', file=sys.stderr)
+        return 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

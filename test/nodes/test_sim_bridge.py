@@ -1,0 +1,290 @@
+"""Tests for the sim_bridge node, in-process: streams, trajectories, teaching, reset, clock."""
+import contextlib
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+
+# Own DDS domain per test module, set before rclpy initialises any context (rcl reads it
+# at init); localhost-only discovery keeps the tests off the network.
+os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 50)
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+rclpy = pytest.importorskip('rclpy')
+
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_srvs.srv import SetBool, Trigger  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory  # noqa: E402
+
+from samlfd_ros.nodes import conversions as cv  # noqa: E402
+from samlfd_ros.nodes.common import RELIABLE_QOS, SENSOR_QOS  # noqa: E402
+from samlfd_ros.nodes.sim_bridge import SimBridge  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+JOINTS = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
+          'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint']
+HOME = np.array([-np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
+TRAJ_TOPIC = '/scaled_joint_trajectory_controller/joint_trajectory'
+
+
+class Probe:
+    """A client node: the latest joint state, tcp pose and clock, and a trajectory sender."""
+
+    def __init__(self, context):
+        self.node = rclpy.create_node('probe', context=context)
+        self.lock = threading.Lock()
+        self.joint_states = []   # (wall time, q (6,), stamp [s], names)
+        self.tcp = None
+        self.clock = []
+        # best effort on purpose: the reliable stream must serve a sensor-QoS subscriber
+        self.node.create_subscription(JointState, '/joint_states', self._on_js, SENSOR_QOS)
+        self.node.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, SENSOR_QOS)
+        self.node.create_subscription(Clock, '/clock', self._on_clock, SENSOR_QOS)
+        self.traj_pub = self.node.create_publisher(JointTrajectory, TRAJ_TOPIC, RELIABLE_QOS)
+        self.hand_pub = self.node.create_publisher(PoseStamped, '/teach/hand_target',
+                                                   RELIABLE_QOS)
+        self.freedrive = self.node.create_client(SetBool, '/sim_bridge/set_freedrive')
+        self.reset = self.node.create_client(Trigger, '/sim_bridge/reset')
+
+    def _on_js(self, msg):
+        q, _, _ = cv.joint_state_to_arrays(msg, JOINTS)
+        with self.lock:
+            self.joint_states.append((time.monotonic(), q, cv.to_seconds(msg.header.stamp),
+                                      list(msg.name), msg))
+
+    def _on_tcp(self, msg):
+        with self.lock:
+            self.tcp = msg
+
+    def _on_clock(self, msg):
+        with self.lock:
+            self.clock.append(cv.to_seconds(msg.clock))
+
+    def latest(self):
+        """(q (6,), stamp [s]) of the newest joint state."""
+        with self.lock:
+            _, q, stamp, _, _ = self.joint_states[-1]
+        return q, stamp
+
+    def wait(self, predicate, timeout=30.0, what='condition'):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self.lock:
+                ok = predicate()
+            if ok:
+                return
+            time.sleep(0.01)
+        raise AssertionError(f'timed out waiting for {what}')
+
+    def wait_sim_time(self, t, timeout=30.0):
+        self.wait(lambda: self.joint_states and self.joint_states[-1][2] >= t, timeout,
+                  f'sim time {t:.3f} s')
+
+    def call(self, client, request, timeout=5.0):
+        assert client.wait_for_service(timeout_sec=timeout), client.srv_name
+        future = client.call_async(request)
+        deadline = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert future.done(), f'{client.srv_name} did not answer'
+        return future.result()
+
+    def send(self, msg):
+        deadline = time.monotonic() + 5.0
+        while self.traj_pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        self.traj_pub.publish(msg)
+
+
+@pytest.fixture
+def ctx():
+    """A private rclpy context, shut down after the test."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    context.try_shutdown()
+
+
+@pytest.fixture
+def bridge(ctx):
+    """(SimBridge at rate_factor 4, Probe), both spun by a MultiThreadedExecutor."""
+    with _running(ctx, rate_factor=4.0) as pair:
+        yield pair
+
+
+@contextlib.contextmanager
+def _running(ctx, **params):
+    node = SimBridge(context=ctx, parameter_overrides=[
+        Parameter(k, value=v) for k, v in params.items()])
+    probe = Probe(ctx)
+    executor = MultiThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    executor.add_node(probe.node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        probe.wait(lambda: len(probe.joint_states) > 2, what='first joint states')
+        yield node, probe
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        probe.node.destroy_node()
+        thread.join(timeout=2.0)
+
+
+def test_joint_states_stream_at_rate_with_all_joints():
+    """At rate_factor 1, /joint_states carries the six UR joints with positions, velocities
+    and efforts every 4 ms of simulation time, about 250 Hz of wall time; /tcp_pose is in
+    base_link; /clock advances about as fast as the wall clock."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        with _running(ctx, rate_factor=1.0) as (node, probe):
+            with probe.lock:
+                n0, t0 = len(probe.joint_states), time.monotonic()
+                clock0 = probe.clock[-1] if probe.clock else 0.0
+            time.sleep(1.0)
+            with probe.lock:
+                received = probe.joint_states[n0:]
+                wall = time.monotonic() - t0
+                tcp = probe.tcp
+                clock1 = probe.clock[-1]
+        rate = len(received) / wall
+        stamps = np.array([s for _, _, s, _, _ in received])
+        # published every 4 ms of sim time; the count allows for a loaded 2-core machine
+        # dropping best-effort samples in this subscriber
+        assert np.median(np.diff(stamps)) == pytest.approx(0.004, abs=1e-6)
+        assert 120.0 < rate < 300.0, rate
+        _, _, _, names, msg = received[-1]
+        assert sorted(names) == sorted(JOINTS)
+        assert len(msg.velocity) == 6 and len(msg.effort) == 6
+        assert tcp.header.frame_id == 'base_link'
+        assert 0.7 < clock1 - clock0 < 1.3, (clock0, clock1)
+    finally:
+        ctx.try_shutdown()
+
+
+def test_trajectory_is_followed_to_the_goal(bridge):
+    """A two-point JointTrajectory (joints in a shuffled order) brings the arm to its goal."""
+    _, probe = bridge
+    goal = HOME + np.array([0.3, -0.2, 0.25, 0.1, -0.15, 0.4])
+    order = [2, 0, 5, 1, 4, 3]
+    q, stamp = probe.latest()
+    probe.send(cv.arrays_to_joint_trajectory(
+        [JOINTS[i] for i in order], [0.5, 1.0],
+        np.vstack([(0.5 * (HOME + goal))[order], goal[order]])))
+    probe.wait_sim_time(stamp + 1.6)
+    q, _ = probe.latest()
+    np.testing.assert_allclose(q, goal, atol=2e-3)
+
+
+def test_stamped_trajectory_starts_at_its_stamp(bridge):
+    """A trajectory stamped in the future (simulation time) holds until then, then runs."""
+    _, probe = bridge
+    _, stamp = probe.latest()
+    start = stamp + 0.6
+    goal = HOME + 0.2
+    probe.send(cv.arrays_to_joint_trajectory(JOINTS, [0.5], [goal], stamp=start))
+    probe.wait_sim_time(start - 0.05)
+    np.testing.assert_allclose(probe.latest()[0], HOME, atol=1e-4)
+    probe.wait_sim_time(start + 0.8)
+    np.testing.assert_allclose(probe.latest()[0], goal, atol=2e-3)
+
+
+def _bad_trajectory(kind):
+    good = cv.arrays_to_joint_trajectory(JOINTS, [0.5, 1.0], [HOME + 0.1, HOME + 0.2])
+    if kind == 'unknown joint':
+        good.joint_names[2] = 'elbow'
+    elif kind == 'NaN':
+        good.points[1].positions[3] = float('nan')
+    elif kind == 'non-increasing times':
+        good.points[1].time_from_start = good.points[0].time_from_start
+    elif kind == 'empty':
+        good.points = []
+    elif kind == 'outside limits':
+        good.points[1].positions[0] = 10.0
+    elif kind == 'wrong length':
+        good.points[1].positions = good.points[1].positions[:4]
+    return good
+
+
+@pytest.mark.parametrize('kind', ['unknown joint', 'NaN', 'non-increasing times', 'empty',
+                                  'outside limits', 'wrong length'])
+def test_bad_trajectory_is_rejected_and_the_arm_stays(bridge, kind):
+    """A malformed trajectory is rejected (the node stays up) and the arm does not move."""
+    node, probe = bridge
+    q0, stamp = probe.latest()
+    probe.send(_bad_trajectory(kind))
+    probe.wait_sim_time(stamp + 1.5)
+    q1, _ = probe.latest()
+    np.testing.assert_allclose(q1, q0, atol=1e-5)
+    # still serving: a good trajectory afterwards is followed
+    probe.send(cv.arrays_to_joint_trajectory(JOINTS, [0.5], [HOME + 0.1]))
+    probe.wait_sim_time(stamp + 2.5)
+    np.testing.assert_allclose(probe.latest()[0], HOME + 0.1, atol=2e-3)
+
+
+def test_freedrive_hand_target_pulls_tool0(bridge):
+    """With freedrive on, a hand target 10 cm away pulls tool0 most of the way there; with
+    freedrive off, hand targets are ignored and trajectories refused while on."""
+    _, probe = bridge
+    with probe.lock:
+        tcp = probe.tcp
+    pos0, quat0, _, _ = cv.pose_stamped_to_arrays(tcp)
+    target = pos0 + np.array([0.1, 0.0, 0.0])
+    assert probe.call(probe.freedrive, SetBool.Request(data=True)).success
+    _, stamp = probe.latest()
+    # a trajectory is refused in freedrive
+    probe.send(cv.arrays_to_joint_trajectory(JOINTS, [0.2], [HOME + 0.3]))
+    for k in range(40):  # a hand moving over 0.5 s, then staying
+        s = min(1.0, (k + 1) / 20.0)
+        probe.hand_pub.publish(cv.arrays_to_pose_stamped(pos0 + s * (target - pos0), quat0,
+                                                         stamp=stamp))
+        time.sleep(0.03)
+    probe.wait_sim_time(stamp + 3.0)
+    with probe.lock:
+        pos1, _, _, _ = cv.pose_stamped_to_arrays(probe.tcp)
+    assert np.linalg.norm(pos1 - target) < 0.02, (pos1, target)
+    assert probe.call(probe.freedrive, SetBool.Request(data=False)).success
+    q_held, stamp = probe.latest()
+    probe.hand_pub.publish(cv.arrays_to_pose_stamped(pos0, quat0))
+    probe.wait_sim_time(stamp + 1.0)
+    np.testing.assert_allclose(probe.latest()[0], q_held, atol=2e-3)
+
+
+def test_reset_returns_home_and_clock_keeps_counting(bridge):
+    """~/reset brings the arm back home at rest; /clock and the stamps never go backwards."""
+    _, probe = bridge
+    _, stamp = probe.latest()
+    probe.send(cv.arrays_to_joint_trajectory(JOINTS, [0.5], [HOME + 0.3]))
+    probe.wait_sim_time(stamp + 1.0)
+    assert np.max(np.abs(probe.latest()[0] - HOME)) > 0.25
+    answer = probe.call(probe.reset, Trigger.Request())
+    assert answer.success, answer.message
+    _, stamp = probe.latest()
+    probe.wait_sim_time(stamp + 0.2)
+    np.testing.assert_allclose(probe.latest()[0], HOME, atol=1e-4)
+    with probe.lock:
+        stamps = np.array([s for _, _, s, _, _ in probe.joint_states])
+        clock = np.array(probe.clock)
+    assert np.all(np.diff(stamps) > 0) and np.all(np.diff(clock) > 0)
+
+
+def test_rate_factor_is_validated_and_settable(bridge):
+    """rate_factor outside its range is refused; a valid new value changes the pace."""
+    node, probe = bridge
+    bad = node.set_parameters([Parameter('rate_factor', value=0.0)])[0]
+    assert not bad.successful
+    # slower, not faster: an in-process subscriber shares the GIL with the physics thread
+    assert node.set_parameters([Parameter('rate_factor', value=2.0)])[0].successful
+    s0, t0 = node.sim_time(), time.monotonic()
+    time.sleep(1.0)
+    factor = (node.sim_time() - s0) / (time.monotonic() - t0)
+    assert 1.7 < factor < 2.2, factor
