@@ -134,9 +134,9 @@ def _running(ctx, **params):
         yield node, probe
     finally:
         executor.shutdown()
+        thread.join(timeout=2.0)
         node.destroy_node()
         probe.node.destroy_node()
-        thread.join(timeout=2.0)
 
 
 def test_joint_states_stream_at_rate_with_all_joints():

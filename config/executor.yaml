@@ -1,0 +1,22 @@
+# executor: plan a tool path (IK + timing), send it to the arm's trajectory controller and
+# report the tracking. Loaded by the node itself as its defaults; also usable as a --params-file.
+executor:
+  ros__parameters:
+    robot: ur5e                  # model for IK and FK (ur5e, ur5)
+    frame_id: base_link          # paths must be in this frame (an empty frame_id means it)
+    reproduction_topic: /samlfd/reproduction    # nav_msgs/Path, reliable (latched served)
+    joint_states_topic: /joint_states
+    trajectory_topic: /scaled_joint_trajectory_controller/joint_trajectory
+    result_topic: /samlfd/execution_result     # diagnostic_msgs/DiagnosticStatus
+    auto_execute: true           # execute a path on arrival (else on ~/execute)
+    orientation_mode: path       # path (the Path's own), slerp (first to last), fixed
+    fixed_orientation: [0.0, 1.0, 0.0, 0.0]    # x, y, z, w of 'fixed': tool0 pointing down
+    speed_scale: 0.5             # [-] fraction of the joint velocity limits, 0.01 .. 1
+    max_joint_step: 0.25         # [rad] between waypoints; more = IK branch flip, refused
+    approach_tolerance: 0.001    # [rad] add an approach segment beyond this joint gap
+    start_delay: 0.5             # [s] trajectory stamp = latest joint state stamp + this
+    settle_time: 0.5             # [s] monitor this long after the end; final error then
+    path_tolerance: 0.02         # [m] largest tool0 tracking error of a success
+    goal_tolerance: 0.005        # [m] largest final tool0 error of a success
+    joint_state_timeout: 2.0     # [s] wall: refuse when joint states are older than this
+    timeout_margin: 10.0         # [s] wall, beyond twice the duration, before giving up

@@ -1,0 +1,536 @@
+"""executor: drive the arm along a reproduced tool path and report how well it followed.
+
+Interfaces (DESIGN.md section 4):
+
+    /samlfd/reproduction (nav_msgs/Path)          tool0 positions (and orientations) to follow
+    /joint_states (sensor_msgs/JointState)        IK seed and execution monitoring
+    /scaled_joint_trajectory_controller/joint_trajectory (trajectory_msgs/JointTrajectory)
+    /samlfd/execution_result (diagnostic_msgs/DiagnosticStatus)   one per path, done or refused
+    ~/execute (std_srvs/Trigger)                  execute the last path; answers when done
+
+A path is executed on arrival when auto_execute is true; a latched path published before
+this node started is only stored (a restarted executor must not replay an old motion by
+itself) and runs on ~/execute.
+
+Planning (plan_execution, a pure function), before anything moves:
+    1. check the path: not empty, finite, in frame_id;
+    2. orientations by orientation_mode: 'path' the Path's own (the server fills them by
+       slerp from the demonstration's start to end orientation), 'slerp' between the
+       Path's first and last by normalised arc length (the paper's choice), 'fixed' the
+       fixed_orientation parameter everywhere;
+    3. path IK with Pinocchio, seeded from the latest joint state (matched by name); the
+       first unreachable waypoint refuses the whole path;
+    4. time parameterisation within the UR5e's velocity and acceleration limits scaled by
+       speed_scale, after an approach segment (straight in joint space) from the current
+       joint state to the first waypoint when they differ.
+
+Execution: the trajectory's header stamp is the latest joint state stamp + start_delay,
+so the controller (sim_bridge, or ros2_control's joint_trajectory_controller) starts it
+at a known time of the clock that stamps /joint_states; the executor never needs to share
+that clock. Each joint state received meanwhile is kept; when the stamps pass the end +
+settle_time, tool0 is computed from the measured joints with Pinocchio FK and compared
+with the planned tool0 path at the same time (t = stamp - start): max and RMS over the
+path (the approach excluded), and the final error against the last waypoint.
+
+Threading: joint states have their own callback group, so they keep flowing while an
+execution waits; the execution itself runs in a worker thread; ~/execute blocks only its
+own group until the worker is done. A second path while one runs is stored, not run.
+
+Positions (T, 3) [m] in base_link, quaternions (T, 4) x, y, z, w, joints (T, 6) [rad],
+times [s]; all time-first.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+import sys
+import threading
+import time
+from typing import List, Optional, Sequence, Tuple
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from nav_msgs.msg import Path
+import numpy as np
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from samlfd_ros.nodes import conversions as cv
+from samlfd_ros.nodes.common import (declare_params, LATCHED_QOS, load_node_defaults,
+                                     ParamSpec, RELIABLE_QOS, run_node, SENSOR_QOS,
+                                     validate_params, with_defaults)
+
+NODE_NAME = 'executor'
+ORIENTATION_MODES = ('path', 'slerp', 'fixed')
+_APPROACH_STEP = 0.05  # [rad] joint-space spacing of the approach samples
+
+#: Parameters; the defaults here are fallbacks, config/executor.yaml sets them.
+PARAMS = [
+    ParamSpec('robot', 'ur5e', 'Robot model for IK and FK', choices=('ur5e', 'ur5'),
+              read_only=True),
+    ParamSpec('frame_id', 'base_link', 'The frame paths must be in (empty = this frame)',
+              read_only=True),
+    ParamSpec('reproduction_topic', '/samlfd/reproduction',
+              'Path input (nav_msgs/Path, reliable; latched publishers served)',
+              read_only=True),
+    ParamSpec('joint_states_topic', '/joint_states', 'Joint state input', read_only=True),
+    ParamSpec('trajectory_topic', '/scaled_joint_trajectory_controller/joint_trajectory',
+              'Trajectory output (trajectory_msgs/JointTrajectory)', read_only=True),
+    ParamSpec('result_topic', '/samlfd/execution_result',
+              'Result output (diagnostic_msgs/DiagnosticStatus)', read_only=True),
+    ParamSpec('auto_execute', True, 'Execute a path as soon as it arrives'),
+    ParamSpec('orientation_mode', 'path', "Tool orientation: 'path' (the Path's own), "
+              "'slerp' (first to last by arc length) or 'fixed' (fixed_orientation)",
+              choices=ORIENTATION_MODES),
+    ParamSpec('fixed_orientation', [0.0, 1.0, 0.0, 0.0], "Tool orientation of 'fixed' "
+              'mode, quaternion x, y, z, w in frame_id (default: tool0 pointing down)'),
+    ParamSpec('speed_scale', 0.5, 'Fraction of the joint velocity limits used (accelerations '
+              'scale with its square) [-]', range=(0.01, 1.0, 0.0)),
+    ParamSpec('max_joint_step', 0.25, 'Largest joint change between consecutive waypoints; '
+              'more means an IK branch flip and refuses the path [rad]',
+              range=(0.01, 3.2, 0.0)),
+    ParamSpec('approach_tolerance', 0.001, 'An approach segment is added when a joint is '
+              'further than this from the first waypoint [rad]', range=(1e-6, 1.0, 0.0)),
+    ParamSpec('start_delay', 0.5, 'The trajectory starts this long after the latest joint '
+              'state stamp, so that it arrives before it is due [s]', range=(0.0, 10.0, 0.0)),
+    ParamSpec('settle_time', 0.5, 'Monitoring continues this long after the last point; '
+              'the final error is taken then [s]', range=(0.0, 10.0, 0.0)),
+    ParamSpec('path_tolerance', 0.02, 'Largest tool0 tracking error of a successful '
+              'execution [m]', range=(1e-4, 1.0, 0.0)),
+    ParamSpec('goal_tolerance', 0.005, 'Largest final tool0 error of a successful '
+              'execution [m]', range=(1e-5, 1.0, 0.0)),
+    ParamSpec('joint_state_timeout', 2.0, 'A path is refused when no joint state arrived '
+              'for this long (wall clock) [s]', range=(0.01, 60.0, 0.0)),
+    ParamSpec('timeout_margin', 10.0, 'Wall time allowed beyond twice the trajectory '
+              'duration before an execution counts as failed [s]', range=(0.0, 600.0, 0.0)),
+]
+
+
+# --------------------------------------------------------------------------- pure helpers
+
+class PlanningError(ValueError):
+    """A path that cannot be executed; the message says why (and which waypoint)."""
+
+
+@dataclass(frozen=True)
+class ExecutionPlan:
+    """What will be sent and what the tool should do.
+
+    times:          (K,) [s] from the trajectory start, times[0] = 0
+    q:              (K, n) [rad] trajectory points (approach, then the path)
+    tool0_planned:  (K, 3) [m] planned tool0 position at each point
+    path_start:     [s] time the first waypoint is reached (0 without an approach)
+    goal:           (3,) [m] the last waypoint
+    n_waypoints:    number of Path poses
+    ik_position_residual, ik_orientation_residual: [m], [rad] largest IK residuals
+    """
+
+    times: np.ndarray
+    q: np.ndarray
+    tool0_planned: np.ndarray
+    path_start: float
+    goal: np.ndarray
+    n_waypoints: int
+    ik_position_residual: float
+    ik_orientation_residual: float
+
+    @property
+    def duration(self) -> float:
+        """[s] of the whole trajectory (approach included)."""
+        return float(self.times[-1])
+
+
+def path_orientations(mode: str, positions: np.ndarray, quaternions: np.ndarray,
+                      fixed: Sequence[float]) -> np.ndarray:
+    """Orientations (T, 4) x, y, z, w for positions (T, 3) by orientation_mode (see module)."""
+    from samlfd_ros.robot.orientation import continuous_signs, slerp_along_path
+    n_poses = positions.shape[0]
+
+    def unit(name, quats):
+        norms = np.linalg.norm(quats, axis=-1)
+        if np.any(np.abs(norms - 1.0) > 1e-3):
+            k = int(np.argmax(np.abs(norms - 1.0) > 1e-3))
+            raise PlanningError(f'{name} {k} is not a unit quaternion (norm {norms[k]:.4g}); '
+                                "use orientation_mode 'fixed' for a path without orientations")
+        return quats / norms[..., None]
+
+    if mode == 'path':
+        quats = unit('orientation of pose', quaternions)
+        return continuous_signs(quats) if n_poses > 1 else quats
+    if mode == 'slerp':
+        first = unit('orientation of the first pose, index', quaternions[:1])[0]
+        last = unit('orientation of the last pose, index', quaternions[-1:])[0]
+        if n_poses == 1:
+            return first[None, :]
+        return slerp_along_path(positions, first, last)
+    if mode == 'fixed':
+        quat = unit('fixed_orientation', np.asarray(fixed, dtype=float).reshape(1, 4))[0]
+        return np.tile(quat, (n_poses, 1))
+    raise ValueError(f'unknown orientation_mode {mode!r}; valid: {", ".join(ORIENTATION_MODES)}')
+
+
+def plan_execution(robot, path: cv.PathArrays, q_now: np.ndarray, *, frame_id: str = 'base_link',
+                   orientation_mode: str = 'path',
+                   fixed_orientation: Sequence[float] = (0.0, 1.0, 0.0, 0.0),
+                   speed_scale: float = 0.5, max_joint_step: float = 0.25,
+                   approach_tolerance: float = 1e-3) -> ExecutionPlan:
+    """The ExecutionPlan for a tool path from joint state q_now (n,) [rad].
+
+    Raises PlanningError naming the reason (empty, NaN, frame, orientation, the first
+    unreachable waypoint) before anything is sent.
+    """
+    from samlfd_ros.robot import kinematics
+    from samlfd_ros.robot.timing import time_parameterize
+    n_poses = path.positions.shape[0]
+    if n_poses == 0:
+        raise PlanningError('the path is empty (no poses)')
+    if path.frame_id not in ('', frame_id):
+        raise PlanningError(f'the path is in frame {path.frame_id!r}, expected {frame_id!r}')
+    if not np.all(np.isfinite(path.positions)) or not np.all(np.isfinite(path.quaternions)):
+        bad = int(np.argwhere(~np.isfinite(np.hstack([path.positions, path.quaternions])))[0, 0])
+        raise PlanningError(f'pose {bad} of the path contains NaN or inf')
+    quats = path_orientations(orientation_mode, path.positions, path.quaternions,
+                              fixed_orientation)
+    try:
+        ik = kinematics.path_ik(robot, path.positions, quats, q_now,
+                                max_joint_step=max_joint_step)
+    except ValueError as exc:  # bad seed (outside the limits) and the like
+        raise PlanningError(f'path IK failed: {exc}') from exc
+    if not ik.success:
+        raise PlanningError(f'refused before moving: {ik.message}')
+    q_path = ik.q
+    v_max, a_max = robot.limits.velocity, robot.limits.acceleration
+    path_times = time_parameterize(q_path, v_max, a_max, speed_scale) if n_poses > 1 \
+        else np.zeros(1)
+    gap = float(np.max(np.abs(q_path[0] - q_now)))
+    if gap > approach_tolerance:
+        n_approach = max(2, int(math.ceil(gap / _APPROACH_STEP)) + 1)
+        q_approach = q_now + np.linspace(0.0, 1.0, n_approach)[:, None] * (q_path[0] - q_now)
+        approach_times = time_parameterize(q_approach, v_max, a_max, speed_scale)
+        path_start = float(approach_times[-1])
+        approach_tool = np.array([kinematics.fk_pose(robot, q)[0] for q in q_approach[:-1]])
+        times = np.concatenate([approach_times, path_start + path_times[1:]])
+        q_all = np.vstack([q_approach, q_path[1:]])
+        tool0 = np.vstack([approach_tool, path.positions])
+    else:
+        path_start = 0.0
+        times, q_all, tool0 = path_times, q_path, path.positions
+    if times.shape[0] == 1:  # already there: one point at t = 0, a hold
+        times = np.array([0.0])
+    return ExecutionPlan(times=times, q=q_all, tool0_planned=np.asarray(tool0, dtype=float),
+                         path_start=path_start, goal=path.positions[-1].copy(),
+                         n_waypoints=n_poses,
+                         ik_position_residual=float(np.nanmax(ik.position_errors)),
+                         ik_orientation_residual=float(np.nanmax(ik.orientation_errors)))
+
+
+@dataclass(frozen=True)
+class TrackingErrors:
+    """tool0 errors of an execution [m]; NaN where no sample fell in the window."""
+
+    max_error: float    # largest |measured - planned| over the path part
+    rms_error: float    # root mean square of the same
+    final_error: float  # |measured - last waypoint| at the last sample
+    n_samples: int      # joint states compared over the path part
+
+
+def tracking_errors(robot, plan: ExecutionPlan, stamps: np.ndarray, q_measured: np.ndarray
+                    ) -> TrackingErrors:
+    """Compare FK of measured joints (N, n) at times stamps (N,) [s, from the trajectory
+    start] with the plan: planned tool0 linearly interpolated in time between points."""
+    from samlfd_ros.robot import kinematics
+    if stamps.shape[0] == 0:
+        return TrackingErrors(math.nan, math.nan, math.nan, 0)
+    tool0 = np.array([kinematics.fk_pose(robot, q)[0] for q in q_measured])
+    window = (stamps >= plan.path_start) & (stamps <= plan.duration)
+    planned = np.column_stack([np.interp(stamps[window], plan.times, plan.tool0_planned[:, i])
+                               for i in range(3)])
+    errors = np.linalg.norm(tool0[window] - planned, axis=1)
+    final = float(np.linalg.norm(tool0[-1] - plan.goal))
+    if errors.size == 0:
+        return TrackingErrors(math.nan, math.nan, final, 0)
+    return TrackingErrors(float(errors.max()), float(np.sqrt(np.mean(errors ** 2))), final,
+                          int(errors.size))
+
+
+# --------------------------------------------------------------------------- the node
+
+@dataclass
+class _Job:
+    """One execution request and, when done, its outcome."""
+
+    path: Path
+    origin: str
+    done: threading.Event
+    success: bool = False
+    message: str = ''
+
+
+class PathExecutor(Node):
+    """Plans, sends and monitors tool paths; see the module docstring.
+
+    PathExecutor(**kwargs) passes kwargs to Node (context, parameter_overrides, ...).
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        from samlfd_ros.robot.model import load_robot
+        self._specs = with_defaults(PARAMS, load_node_defaults(NODE_NAME))
+        params = declare_params(self, self._specs)
+        self._check_fixed(params['fixed_orientation'])
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.robot = load_robot(params['robot'])
+        self.joint_names = list(self.robot.joint_names)
+        self._started_ns = time.time_ns()  # source timestamps of DDS use the system clock
+
+        self._lock = threading.Lock()  # guards the joint state fields and the recorder
+        self._latest: Optional[Tuple[np.ndarray, float, float]] = None  # q, stamp, wall
+        self._recording: Optional[List[Tuple[float, np.ndarray]]] = None
+        self._last_path: Optional[Path] = None
+        self._busy = threading.Lock()  # held while one execution runs
+        self._worker: Optional[threading.Thread] = None
+
+        # Joint states in their own group: never queued behind a path or ~/execute.
+        js_group = MutuallyExclusiveCallbackGroup()
+        path_group = MutuallyExclusiveCallbackGroup()
+        service_group = MutuallyExclusiveCallbackGroup()
+        # The joint stream is sensor data: best effort, newest first (a reliable
+        # publisher such as sim_bridge's or the UR driver's serves it).
+        self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
+                                 SENSOR_QOS, callback_group=js_group)
+        # Reliable + transient local: receives a latched reproduction (the server's) and
+        # still matches a plain reliable volatile publisher.
+        self.create_subscription(Path, params['reproduction_topic'], self._on_path,
+                                 LATCHED_QOS, callback_group=path_group)
+        # A trajectory must arrive, and only once: reliable, volatile (an old one is stale).
+        self._traj_pub = self.create_publisher(JointTrajectory, params['trajectory_topic'],
+                                               RELIABLE_QOS)
+        # Results are events every listener must get: reliable.
+        self._result_pub = self.create_publisher(DiagnosticStatus, params['result_topic'],
+                                                 RELIABLE_QOS)
+        self.create_service(Trigger, '~/execute', self._on_execute,
+                            callback_group=service_group)
+        self.get_logger().info(
+            f'ready: {params["reproduction_topic"]} -> {params["trajectory_topic"]} '
+            f'(auto_execute {params["auto_execute"]}, orientation {params["orientation_mode"]})')
+
+    # ------------------------------------------------------------------ parameters
+
+    def _p(self, name: str):
+        return self.get_parameter(name).value
+
+    @staticmethod
+    def _check_fixed(value) -> None:
+        quat = np.asarray(list(value), dtype=float)
+        if quat.shape != (4,) or not np.all(np.isfinite(quat)) or \
+                abs(np.linalg.norm(quat) - 1.0) > 1e-3:
+            raise ValueError(f'fixed_orientation must be a unit quaternion [x, y, z, w], '
+                             f'got {list(value)}')
+
+    def _on_set_parameters(self, params):
+        result = validate_params(self._specs, params)
+        if result.successful:
+            for param in params:
+                if param.name == 'fixed_orientation':
+                    try:
+                        self._check_fixed(param.value)
+                    except ValueError as exc:
+                        result.successful, result.reason = False, str(exc)
+        return result
+
+    # ------------------------------------------------------------------ callbacks
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        try:
+            q, _, _ = cv.joint_state_to_arrays(msg, self.joint_names)
+        except ValueError as exc:
+            self.get_logger().warning(f'joint state ignored: {exc}', throttle_duration_sec=5.0)
+            return
+        if not np.all(np.isfinite(q)):
+            self.get_logger().warning('joint state ignored: NaN positions',
+                                      throttle_duration_sec=5.0)
+            return
+        stamp = cv.to_seconds(msg.header.stamp)
+        with self._lock:
+            self._latest = (q, stamp, time.monotonic())
+            if self._recording is not None:
+                self._recording.append((stamp, q))
+
+    def _on_path(self, msg: Path, info: dict) -> None:
+        # Two arguments, so rclpy passes the message info: its source timestamp (system
+        # clock of the publisher) tells a latched message from before start-up.
+        self._last_path = msg
+        source_ns = int(info.get('source_timestamp') or 0) if isinstance(info, dict) else 0
+        if source_ns and source_ns < self._started_ns:
+            self.get_logger().info(f'stored a latched path of {len(msg.poses)} poses published '
+                                   'before start-up; call ~/execute to run it')
+            return
+        if not self._p('auto_execute'):
+            self.get_logger().info(f'stored a path of {len(msg.poses)} poses; call ~/execute')
+            return
+        self.start_job(msg, 'auto')
+
+    def _on_execute(self, request: Trigger.Request, response: Trigger.Response):
+        if self._last_path is None:
+            response.success, response.message = False, 'no path received yet on ' \
+                f'{self._p("reproduction_topic")}'
+            self.get_logger().warning(f'~/execute: {response.message}')
+            return response
+        job = self.start_job(self._last_path, 'service')
+        job.done.wait()  # blocks only this service's callback group
+        response.success, response.message = job.success, job.message
+        return response
+
+    # ------------------------------------------------------------------ executing
+
+    def start_job(self, path: Path, origin: str) -> _Job:
+        """Run one path in a worker thread; a busy executor refuses (job done at once)."""
+        job = _Job(path=path, origin=origin, done=threading.Event())
+        if not self._busy.acquire(blocking=False):
+            job.message = 'busy: another path is executing; the new one is stored'
+            self.get_logger().warning(job.message)
+            job.done.set()
+            return job
+        self._worker = threading.Thread(target=self._work, args=(job,), daemon=True,
+                                        name='executor_job')
+        self._worker.start()
+        return job
+
+    def _work(self, job: _Job) -> None:
+        try:
+            job.success, job.message = self._execute(job.path)
+        except Exception as exc:  # noqa: BLE001 - never die from bad input; report it
+            job.success, job.message = False, f'internal error: {exc!r}'
+            self._publish_result(False, job.message, {})
+        finally:
+            with self._lock:
+                self._recording = None
+            self._busy.release()
+            job.done.set()
+        # two call sites: rclpy's logger refuses one call site with two severities
+        if job.success:
+            self.get_logger().info(f'execution ({job.origin}): {job.message}')
+        else:
+            self.get_logger().warning(f'execution ({job.origin}): {job.message}')
+
+    def _execute(self, msg: Path) -> Tuple[bool, str]:
+        """Plan, send and monitor one path; returns (success, message) and publishes it."""
+        with self._lock:
+            latest = self._latest
+        timeout = self._p('joint_state_timeout')
+        if latest is None or time.monotonic() - latest[2] > timeout:
+            return self._refuse(f'no joint state in the last {timeout:g} s on '
+                                f'{self._p("joint_states_topic")}', len(msg.poses))
+        q_now, stamp_now, _ = latest
+        try:
+            arrays = cv.path_to_arrays(msg)
+            plan = plan_execution(
+                self.robot, arrays, q_now, frame_id=self._p('frame_id'),
+                orientation_mode=self._p('orientation_mode'),
+                fixed_orientation=self._p('fixed_orientation'),
+                speed_scale=self._p('speed_scale'), max_joint_step=self._p('max_joint_step'),
+                approach_tolerance=self._p('approach_tolerance'))
+        except ValueError as exc:
+            return self._refuse(str(exc), len(msg.poses))
+
+        # Stamp from the newest joint state, after planning: planning takes wall time,
+        # which at a high rate_factor is many times more simulation time.
+        with self._lock:
+            stamp_now = self._latest[1]
+        start = stamp_now + self._p('start_delay')
+        end = start + plan.duration + self._p('settle_time')
+        with self._lock:
+            self._recording = []
+        self._traj_pub.publish(cv.arrays_to_joint_trajectory(
+            self.joint_names, plan.times, plan.q, stamp=start))
+        self.get_logger().info(
+            f'executing {plan.n_waypoints} waypoints: {plan.duration:.2f} s '
+            f'(approach {plan.path_start:.2f} s), starting at {start:.3f} s')
+
+        # Wait on the joint state stamps, not on this node's clock: they are the clock the
+        # trajectory runs on. The wall deadline only catches a stream that stopped.
+        wall_deadline = time.monotonic() + 2.0 * (end - stamp_now) + self._p('timeout_margin')
+        completed = False
+        while time.monotonic() < wall_deadline and self.context.ok():
+            with self._lock:
+                last = self._latest
+            if last is not None and last[1] >= end:
+                completed = True
+                break
+            time.sleep(0.01)
+        with self._lock:
+            samples, self._recording = self._recording or [], None
+        stamps = np.array([s for s, _ in samples]) - start
+        q_measured = np.array([q for _, q in samples]).reshape(-1, len(self.joint_names))
+        keep = stamps >= 0.0
+        errors = tracking_errors(self.robot, plan, stamps[keep], q_measured[keep])
+
+        values = {
+            'duration': plan.duration,
+            'approach_duration': plan.path_start,
+            'max_error': errors.max_error,
+            'rms_error': errors.rms_error,
+            'final_error': errors.final_error,
+            'ik_position_residual_max': plan.ik_position_residual,
+            'ik_orientation_residual_max': plan.ik_orientation_residual,
+            'n_waypoints': plan.n_waypoints,
+            'n_samples': errors.n_samples,
+        }
+        reasons = []
+        if not completed:
+            reasons.append('joint states stopped before the trajectory ended (timeout)')
+        if errors.n_samples == 0:
+            reasons.append('no joint states during the path')
+        if not errors.max_error <= self._p('path_tolerance'):
+            reasons.append(f'tracking error {errors.max_error:.4g} m exceeds path_tolerance '
+                           f'{self._p("path_tolerance"):g} m')
+        if not errors.final_error <= self._p('goal_tolerance'):
+            reasons.append(f'final error {errors.final_error:.4g} m exceeds goal_tolerance '
+                           f'{self._p("goal_tolerance"):g} m')
+        success = not reasons
+        summary = (f'{plan.n_waypoints} waypoints in {plan.duration:.2f} s: tool0 RMS '
+                   f'{errors.rms_error * 1e3:.2f} mm, max {errors.max_error * 1e3:.2f} mm, '
+                   f'final {errors.final_error * 1e3:.2f} mm')
+        if success:
+            message = 'done: ' + summary
+        else:
+            message = f'failed: {"; ".join(reasons)} ({summary})'
+        self._publish_result(success, message, values)
+        return success, message
+
+    def _refuse(self, reason: str, n_poses: int) -> Tuple[bool, str]:
+        message = f'refused: {reason}'
+        self._publish_result(False, message, {'n_waypoints': n_poses, 'duration': 0.0})
+        return False, message
+
+    def _publish_result(self, success: bool, message: str, values: dict) -> None:
+        values = dict(values)
+        values['success'] = success
+        values['message'] = message
+        self._result_pub.publish(cv.diagnostic_status(
+            'samlfd/execution', 'OK' if success else 'ERROR', message, values,
+            hardware_id=self.robot.name))
+
+    def destroy_node(self):
+        """Let a running execution notice the shutdown before the publishers go."""
+        worker = self._worker
+        if worker is not None and worker.is_alive() and worker is not threading.current_thread():
+            worker.join(timeout=1.0)
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Console script `executor`."""
+    try:
+        # ~/execute blocks one thread for a whole execution; four leave room for joint
+        # states, paths and parameter services besides it even on a 2-core machine.
+        return run_node(PathExecutor, args, num_threads=4)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f'{NODE_NAME}: {exc}', file=sys.stderr)
+        return 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,263 @@
+"""Tests for the executor node, in-process with an in-process sim_bridge."""
+import contextlib
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+
+# Own DDS domain per test module, set before rclpy initialises any context (rcl reads it
+# at init); localhost-only discovery keeps the tests off the network.
+os.environ['ROS_DOMAIN_ID'] = str(51 + os.getpid() % 49)
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+rclpy = pytest.importorskip('rclpy')
+
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+from nav_msgs.msg import Path  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from samlfd_ros.nodes import conversions as cv  # noqa: E402
+from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS, SENSOR_QOS  # noqa: E402
+from samlfd_ros.nodes.executor import (path_orientations, PathExecutor,  # noqa: E402
+                                       plan_execution, PlanningError)
+from samlfd_ros.nodes.sim_bridge import SimBridge  # noqa: E402
+from samlfd_ros.robot import kinematics  # noqa: E402
+from samlfd_ros.robot.model import load_robot  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+ROBOT = load_robot('ur5e')
+HOME_POS, HOME_QUAT = kinematics.fk_pose(ROBOT, ROBOT.home)
+
+
+def _arc(n=120, offset=(0.0, 0.0, 0.0)):
+    """A 20 cm planar arc (bulging 5 cm) starting near the home tool0 position, (n, 3)."""
+    s = np.linspace(0.0, 1.0, n)
+    return HOME_POS + np.asarray(offset) + np.column_stack(
+        [0.2 * s, 0.05 * np.sin(np.pi * s), -0.03 * s])
+
+
+class Harness:
+    """sim_bridge + executor + a client node, all spun by one MultiThreadedExecutor."""
+
+    def __init__(self, context, executor_params=None):
+        self.sim = SimBridge(context=context, parameter_overrides=[
+            Parameter('rate_factor', value=3.0)])
+        self.node = PathExecutor(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in (executor_params or {}).items()])
+        self.client = rclpy.create_node('client', context=context)
+        self.lock = threading.Lock()
+        self.results = []
+        self.joint_states = []
+        self.client.create_subscription(DiagnosticStatus, '/samlfd/execution_result',
+                                        self._on_result, RELIABLE_QOS)
+        self.client.create_subscription(JointState, '/joint_states', self._on_js, SENSOR_QOS)
+        # latched, like samlfd_server's reproduction publisher
+        self.path_pub = self.client.create_publisher(Path, '/samlfd/reproduction',
+                                                     LATCHED_QOS)
+        self.execute = self.client.create_client(Trigger, '/executor/execute')
+        self.spinner = MultiThreadedExecutor(num_threads=6, context=context)
+        for node in (self.sim, self.node, self.client):
+            self.spinner.add_node(node)
+        self.thread = threading.Thread(target=self.spinner.spin, daemon=True)
+
+    def _on_result(self, msg):
+        with self.lock:
+            self.results.append(cv.diagnostic_to_dict(msg))
+
+    def _on_js(self, msg):
+        q, _, _ = cv.joint_state_to_arrays(msg, ROBOT.joint_names)
+        with self.lock:
+            self.joint_states.append(q)
+
+    def wait(self, predicate, timeout=40.0, what='condition'):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self.lock:
+                if predicate():
+                    return
+            time.sleep(0.02)
+        raise AssertionError(f'timed out waiting for {what}')
+
+    def publish(self, msg):
+        deadline = time.monotonic() + 5.0
+        while self.path_pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        self.path_pub.publish(msg)
+
+    def next_result(self, n_before, timeout=40.0):
+        self.wait(lambda: len(self.results) > n_before, timeout, 'an execution result')
+        with self.lock:
+            return self.results[n_before]
+
+    def q(self):
+        with self.lock:
+            return self.joint_states[-1].copy()
+
+
+@contextlib.contextmanager
+def harness(executor_params=None):
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    h = Harness(context, executor_params)
+    h.thread.start()
+    try:
+        h.wait(lambda: len(h.joint_states) > 5 and h.node._latest is not None,
+               what='joint states')
+        yield h
+    finally:
+        h.spinner.shutdown()
+        h.thread.join(timeout=2.0)
+        for node in (h.node, h.sim, h.client):
+            node.destroy_node()
+        context.try_shutdown()
+
+
+@pytest.fixture(scope='module')
+def h():
+    """One harness for the module (building MuJoCo and discovery cost seconds)."""
+    with harness() as running:
+        yield running
+
+
+def _float(result, key):
+    return float(result['values'][key])
+
+
+def test_reachable_arc_is_executed_within_5_mm(h):
+    """A 20 cm arc 2 cm from the home tool0 pose (at its orientation) is executed with
+    success: an approach, then the arc with tool0 RMS error under 5 mm and the end
+    within goal_tolerance."""
+    positions = _arc(offset=(0.0, 0.0, 0.02))
+    n_before = len(h.results)
+    h.publish(cv.arrays_to_path(positions, np.tile(HOME_QUAT, (len(positions), 1))))
+    result = h.next_result(n_before)
+    assert result['level_name'] == 'OK', result['message']
+    assert result['values']['success'] == 'True'
+    assert _float(result, 'rms_error') < 0.005
+    assert _float(result, 'final_error') < 0.005
+    assert _float(result, 'approach_duration') > 0.0
+    assert int(result['values']['n_waypoints']) == len(positions)
+    assert int(result['values']['n_samples']) > 50
+    tool0, _ = kinematics.fk_pose(ROBOT, h.q())
+    assert np.linalg.norm(tool0 - positions[-1]) < 0.005
+
+
+def test_unreachable_path_is_refused_before_moving(h):
+    """A path 2 m away is refused with a reason naming its first waypoint, and the joint
+    states do not change."""
+    q0 = h.q()
+    n_before = len(h.results)
+    positions = _arc(n=30, offset=(2.0, 0.0, 0.0))
+    h.publish(cv.arrays_to_path(positions, np.tile(HOME_QUAT, (30, 1))))
+    result = h.next_result(n_before)
+    assert result['level_name'] == 'ERROR'
+    assert 'waypoint 0 of 30 unreachable' in result['message']
+    time.sleep(0.5)
+    np.testing.assert_allclose(h.q(), q0, atol=1e-4)
+
+
+@pytest.mark.parametrize('kind, reason', [
+    ('empty', 'empty'),
+    ('nan', 'NaN'),
+    ('frame', "frame 'world'"),
+    ('zero quaternions', 'not a unit quaternion'),
+])
+def test_bad_paths_are_refused_with_a_reason(h, kind, reason):
+    """Empty, NaN, wrong-frame and orientation-less paths are refused with a reason, the
+    arm stays where it is and the node keeps serving."""
+    positions = _arc(n=20)
+    quats = np.tile(HOME_QUAT, (20, 1))
+    frame = 'base_link'
+    if kind == 'empty':
+        positions, quats = positions[:0], quats[:0]
+    elif kind == 'nan':
+        positions[5, 1] = np.nan
+    elif kind == 'frame':
+        frame = 'world'
+    elif kind == 'zero quaternions':
+        quats = np.zeros((20, 4))
+    msg = cv.arrays_to_path(np.zeros((len(positions), 3)), None, frame_id=frame) \
+        if kind == 'nan' else cv.arrays_to_path(positions, quats, frame_id=frame)
+    if kind == 'nan':
+        for pose, p, q in zip(msg.poses, positions, quats):
+            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = p
+            o = pose.pose.orientation
+            o.x, o.y, o.z, o.w = q
+    q0 = h.q()
+    n_before = len(h.results)
+    h.publish(msg)
+    result = h.next_result(n_before)
+    assert result['level_name'] == 'ERROR'
+    assert reason in result['message'], result['message']
+    np.testing.assert_allclose(h.q(), q0, atol=1e-4)
+
+
+def test_execute_service_runs_the_last_path_and_answers_when_done(h):
+    """With auto_execute off a path is only stored; ~/execute then runs it (slerp mode,
+    from the path's first to last orientation) and answers success after completion,
+    while joint states keep flowing."""
+    assert all(r.successful for r in h.node.set_parameters([
+        Parameter('auto_execute', value=False), Parameter('orientation_mode', value='slerp')]))
+    try:
+        positions = _arc(n=60, offset=(0.0, -0.03, 0.0))
+        quats = np.tile(HOME_QUAT, (60, 1))
+        n_before = len(h.results)
+        h.publish(cv.arrays_to_path(positions, quats))
+        time.sleep(1.0)
+        assert len(h.results) == n_before  # stored, not executed
+        assert h.execute.wait_for_service(timeout_sec=10.0)
+        n_js = len(h.joint_states)
+        future = h.execute.call_async(Trigger.Request())
+        deadline = time.monotonic() + 40.0
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        answer = future.result()
+        assert answer is not None and answer.success, answer
+        assert 'RMS' in answer.message
+        assert len(h.joint_states) > n_js + 100  # not blocked by the waiting service
+        tool0, _ = kinematics.fk_pose(ROBOT, h.q())
+        assert np.linalg.norm(tool0 - positions[-1]) < 0.005
+    finally:
+        h.node.set_parameters([Parameter('auto_execute', value=True),
+                               Parameter('orientation_mode', value='path')])
+
+
+# --------------------------------------------------------------------------- pure planning
+
+def test_orientation_modes():
+    """'path' keeps the Path's orientations, 'slerp' goes from its first to its last by arc
+    length, 'fixed' uses one quaternion; a zero quaternion is refused in 'path' mode."""
+    positions = _arc(n=11)
+    q_end = np.array([0.0, np.sqrt(0.5), 0.0, np.sqrt(0.5)])
+    quats = np.tile(HOME_QUAT, (11, 1))
+    quats[-1] = q_end
+    np.testing.assert_allclose(path_orientations('path', positions, quats, None), quats)
+    slerped = path_orientations('slerp', positions, quats, None)
+    np.testing.assert_allclose(slerped[0], HOME_QUAT, atol=1e-12)
+    np.testing.assert_allclose(slerped[-1], q_end, atol=1e-12)
+    assert 0.0 < abs(np.dot(slerped[5], HOME_QUAT)) < 1.0
+    fixed = path_orientations('fixed', positions, np.zeros((11, 4)), [1.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(fixed, np.tile([1.0, 0.0, 0.0, 0.0], (11, 1)))
+    with pytest.raises(PlanningError, match='unit quaternion'):
+        path_orientations('path', positions, np.zeros((11, 4)), None)
+
+
+def test_plan_respects_the_joint_limits_and_starts_from_the_joint_state():
+    """The plan starts at the current joints, reaches every waypoint by IK, and its
+    finite-difference joint velocities stay within speed_scale times the limits."""
+    positions = _arc(n=80, offset=(0.0, 0.05, 0.0))
+    path = cv.PathArrays(positions, np.tile(HOME_QUAT, (80, 1)), None, 'base_link')
+    plan = plan_execution(ROBOT, path, ROBOT.home, speed_scale=0.4)
+    np.testing.assert_allclose(plan.q[0], ROBOT.home)
+    assert plan.times[0] == 0.0 and np.all(np.diff(plan.times) > 0)
+    velocity = np.abs(np.diff(plan.q, axis=0)) / np.diff(plan.times)[:, None]
+    assert np.all(velocity <= 0.4 * ROBOT.limits.velocity + 1e-9)
+    at_path = plan.times >= plan.path_start
+    tool = np.array([kinematics.fk_pose(ROBOT, q)[0] for q in plan.q[at_path]])
+    np.testing.assert_allclose(tool, positions, atol=1e-5)
