@@ -786,7 +786,9 @@ def add_study_parser(sub) -> None:
     study = sub.add_parser('study', help="the paper's LASA studies (metric bias, comparison)")
     ssub = study.add_subparsers(dest='study', required=True)
     mb = ssub.add_parser('metric-bias', help='which metrics favour JA (convergence) or LTE')
-    mb.add_argument('--out', default=os.path.join('output', 'study', 'metric_bias'))
+    mb.add_argument('--out', default=os.path.join('output', 'study', 'metric_bias'),
+                    help='folder for table, figure, settings.json and cache/ '
+                    '(default output/study/metric_bias)')
     _add_common(mb, ('ja', 'lte'))
     mb.add_argument('--hausdorff', choices=sorted(HAUSDORFF_VARIANTS), default='directed',
                     help='the Hausdorff variant among the eleven metrics (default directed)')
