@@ -476,6 +476,7 @@ class SamlfdServer(Node):
 
         Publishes the plan on the reproduction topic and its report on the info topic.
         """
+        started = time.perf_counter()
         learned = self.learned
         if learned is None:
             if self.demonstration is None:
@@ -505,6 +506,9 @@ class SamlfdServer(Node):
             stamps = cv.to_seconds(stamp) + (demo.times - demo.times[0])
         plan = cv.arrays_to_path(positions, quats, stamps, frame_id=self.frame_id,
                                  stamp=stamp)
+        # time in this node until the plan is ready (the rest of a round trip is
+        # executor and DDS), so a slow answer can be told apart from a slow network
+        values['service_ms'] = (time.perf_counter() - started) * 1e3
         self._reproduction_pub.publish(plan)
         level = 'OK' if rep.classifier_agreed else 'WARN'
         self._info_pub.publish(cv.diagnostic_status(
