@@ -368,3 +368,33 @@ def test_learns_from_a_bag_at_start_up(harness_factory, tmp_path):
     assert wait_for(lambda: h.server.learned is not None)
     positions, _, _ = demo_arrays()
     np.testing.assert_allclose(h.server.demonstration.positions, positions, atol=0)
+
+
+def test_both_endpoints_move_with_point_of_interest_both(harness_factory):
+    """With point_of_interest 'both' the plan runs from the request's start to its goal,
+    exactly as SAMLfD.reproduce_at(start, other=goal) does."""
+    h = harness_factory(metric=METRIC, points_per_dim=4, point_of_interest='both')
+    h.publish_demo()
+    assert wait_for(lambda: h.server.learned is not None)
+    positions, _, _ = demo_arrays()
+    start = positions[0] + np.array([0.02, 0.0, -0.01])
+    goal = positions[-1] + np.array([0.0, -0.03, 0.02])
+    got = plan_positions(h.reproduce(start=start, goal=goal))
+    np.testing.assert_allclose(got[[0, -1]], [start, goal], atol=1e-9)
+    reference = core_reference(4).reproduce_at(start, other=goal)
+    np.testing.assert_allclose(got, reference.trajectory, rtol=0, atol=1e-9)
+
+
+def test_unreachable_point_under_robust_regions_is_refused(harness_factory):
+    """Where no representation reaches robust_threshold the plan is empty and the report
+    says so, with every representation's similarity."""
+    h = harness_factory(metric=METRIC, points_per_dim=4, robust_threshold=0.99)
+    h.publish_demo()
+    assert wait_for(lambda: h.server.learned is not None)
+    positions, _, _ = demo_arrays()
+    far = positions[0] + np.array([0.1, 0.1, 0.1])  # the grid corner: far from the demo
+    assert len(h.reproduce(start=far).poses) == 0
+    info = cv.diagnostic_to_dict(h.infos[-1]) if wait_for(lambda: h.infos) else None
+    assert info['level_name'] == 'ERROR'
+    assert 'no representation reaches' in info['message']
+    assert {'similarity.ja', 'similarity.lte', 'similarity.dmp'} <= set(info['values'])
