@@ -34,6 +34,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 import numpy as np
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -392,7 +393,7 @@ def main(args=None) -> int:
     """Console script `demo_recorder`."""
     try:
         return run_node(DemoRecorder, args)
-    except ValueError as exc:
+    except (ValueError, InvalidParameterValueException) as exc:
         print(f'demo_recorder: {exc}', file=sys.stderr)
         return 1
 

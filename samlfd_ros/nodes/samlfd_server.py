@@ -42,6 +42,7 @@ from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rcl_interfaces.msg import SetParametersResult
@@ -550,7 +551,7 @@ def main(args=None) -> int:
         # 4 threads: a compute may hold one while reproduce, parameters and the
         # demonstration each still get one.
         return run_node(SamlfdServer, args, num_threads=4)
-    except (SamlfdError, ValueError) as exc:
+    except (SamlfdError, ValueError, InvalidParameterValueException) as exc:
         print(f'samlfd_server: {exc}', file=sys.stderr)
         return 1
 
