@@ -52,6 +52,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Path
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -527,7 +528,8 @@ def main(args=None) -> int:
         # ~/execute blocks one thread for a whole execution; four leave room for joint
         # states, paths and parameter services besides it even on a 2-core machine.
         return run_node(PathExecutor, args, num_threads=4)
-    except (FileNotFoundError, ValueError) as exc:
+    except (FileNotFoundError, ValueError, ParameterException) as exc:
+        # a bad configuration (e.g. -p rate_factor:=0.0) ends with its reason, not a trace
         print(f'{NODE_NAME}: {exc}', file=sys.stderr)
         return 1
 

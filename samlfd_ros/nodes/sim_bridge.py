@@ -40,6 +40,7 @@ from typing import List, Optional
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -366,7 +367,8 @@ def main(args=None) -> int:
     """Console script `sim_bridge`."""
     try:
         return run_node(SimBridge, args)
-    except (FileNotFoundError, ValueError) as exc:
+    except (FileNotFoundError, ValueError, ParameterException) as exc:
+        # a bad configuration (e.g. -p rate_factor:=0.0) ends with its reason, not a trace
         print(f'{NODE_NAME}: {exc}', file=sys.stderr)
         return 1
 
