@@ -27,6 +27,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 from nav_msgs.srv import GetPlan  # noqa: E402
+from rcl_interfaces.srv import GetParameters  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
@@ -102,7 +103,8 @@ def main(argv=None):
                                           if kv.key == 'service_ms'), RELIABLE_QOS)
         compute = node.create_client(Trigger, '/samlfd_server/compute_regions')
         reproduce = node.create_client(GetPlan, '/samlfd_server/reproduce')
-        for client in (compute, reproduce):
+        get_params = node.create_client(GetParameters, '/samlfd_server/get_parameters')
+        for client in (compute, reproduce, get_params):
             if not client.wait_for_service(timeout_sec=30.0):
                 raise RuntimeError(f'{client.srv_name} did not appear (server exit code '
                                    f'{server.poll()})')
@@ -145,6 +147,15 @@ def main(argv=None):
         if served.size:
             print(f'inside the server (service_ms of reproduction_info): p50 '
                   f'{np.percentile(served, 50):.2f} ms, p99 {np.percentile(served, 99):.2f} ms')
+        baseline = []
+        params = GetParameters.Request(names=['metric'])
+        for _ in range(200):
+            t0 = time.perf_counter()
+            call(executor, get_params, params, timeout=10.0)
+            baseline.append((time.perf_counter() - t0) * 1e3)
+        print('baseline, the trivial get_parameters service of the same server (executor + '
+              f'DDS, tiny messages): p50 {np.percentile(baseline, 50):.2f} ms, '
+              f'p99 {np.percentile(baseline, 99):.2f} ms')
         floor = core_floor_ms(positions, args, half_width, len(lat))
         print(f'the core alone (SAMLfD.reproduce_at in this process, same settings): '
               f'p50 {np.percentile(floor, 50):.2f} ms, p99 {np.percentile(floor, 99):.2f} ms '
