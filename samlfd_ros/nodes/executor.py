@@ -60,12 +60,15 @@ from trajectory_msgs.msg import JointTrajectory
 
 from samlfd_ros.nodes import conversions as cv
 from samlfd_ros.nodes.common import (declare_params, LATCHED_QOS, load_node_defaults,
-                                     ParamSpec, RELIABLE_QOS, run_node, SENSOR_QOS,
-                                     validate_params, with_defaults)
+                                     ParamSpec, RELIABLE_QOS, run_node, validate_params,
+                                     with_defaults)
 
 NODE_NAME = 'executor'
 ORIENTATION_MODES = ('path', 'slerp', 'fixed')
 _APPROACH_STEP = 0.05  # [rad] joint-space spacing of the approach samples
+# Joint states: reliable (see the subscription), newest few; the monitor only needs the
+# samples it gets, and a deeper queue would only add latency.
+JOINT_STATE_QOS = RELIABLE_QOS
 
 #: Parameters; the defaults here are fallbacks, config/executor.yaml sets them.
 PARAMS = [
@@ -297,10 +300,12 @@ class PathExecutor(Node):
         js_group = MutuallyExclusiveCallbackGroup()
         path_group = MutuallyExclusiveCallbackGroup()
         service_group = MutuallyExclusiveCallbackGroup()
-        # The joint stream is sensor data: best effort, newest first (a reliable
-        # publisher such as sim_bridge's or the UR driver's serves it).
+        # Reliable, not sensor-data QoS: under rclpy's MultiThreadedExecutor (Jazzy, PyPI
+        # wheels) a best-effort subscription busy-loops (measured: a full core, 30 of 250
+        # messages/s taken). The publishers here are reliable anyway: sim_bridge's and
+        # ros2_control's joint_state_broadcaster.
         self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
-                                 SENSOR_QOS, callback_group=js_group)
+                                 JOINT_STATE_QOS, callback_group=js_group)
         # Reliable + transient local: receives a latched reproduction (the server's) and
         # still matches a plain reliable volatile publisher.
         self.create_subscription(Path, params['reproduction_topic'], self._on_path,

@@ -231,6 +231,8 @@ class SimBridge(Node):
                     # rather than simulate a burst to catch up.
                     anchor_wall, anchor_sim = time.monotonic(), now
         except Exception as exc:  # noqa: BLE001 - a dead physics thread must say why
+            if self._stop.is_set() or not self.context.ok():
+                return  # Ctrl-C shut the context down between the check and a publish
             self.get_logger().error(f'physics thread stopped: {exc!r}')
 
     def _advance(self, n_steps: int, dt: float) -> None:

@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS, SENSOR_QOS  # noqa: E402
+from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 from samlfd_ros.nodes.executor import (path_orientations, PathExecutor,  # noqa: E402
                                        plan_execution, PlanningError)
 from samlfd_ros.nodes.sim_bridge import SimBridge  # noqa: E402
@@ -46,8 +46,10 @@ class Harness:
     """sim_bridge + executor + a client node, all spun by one MultiThreadedExecutor."""
 
     def __init__(self, context, executor_params=None):
+        # 100 Hz of sim time at 3x: three nodes share one GIL here, and the monitor needs
+        # samples, not a dense stream
         self.sim = SimBridge(context=context, parameter_overrides=[
-            Parameter('rate_factor', value=3.0)])
+            Parameter('rate_factor', value=3.0), Parameter('publish_rate', value=100.0)])
         self.node = PathExecutor(context=context, parameter_overrides=[
             Parameter(k, value=v) for k, v in (executor_params or {}).items()])
         self.client = rclpy.create_node('client', context=context)
@@ -56,7 +58,9 @@ class Harness:
         self.joint_states = []
         self.client.create_subscription(DiagnosticStatus, '/samlfd/execution_result',
                                         self._on_result, RELIABLE_QOS)
-        self.client.create_subscription(JointState, '/joint_states', self._on_js, SENSOR_QOS)
+        # reliable: rclpy's MultiThreadedExecutor busy-loops on best-effort subscriptions
+        self.client.create_subscription(JointState, '/joint_states', self._on_js,
+                                        RELIABLE_QOS)
         # latched, like samlfd_server's reproduction publisher
         self.path_pub = self.client.create_publisher(Path, '/samlfd/reproduction',
                                                      LATCHED_QOS)
@@ -143,7 +147,7 @@ def test_reachable_arc_is_executed_within_5_mm(h):
     assert _float(result, 'final_error') < 0.005
     assert _float(result, 'approach_duration') > 0.0
     assert int(result['values']['n_waypoints']) == len(positions)
-    assert int(result['values']['n_samples']) > 50
+    assert int(result['values']['n_samples']) > 30
     tool0, _ = kinematics.fk_pose(ROBOT, h.q())
     assert np.linalg.norm(tool0 - positions[-1]) < 0.005
 
@@ -220,12 +224,29 @@ def test_execute_service_runs_the_last_path_and_answers_when_done(h):
         answer = future.result()
         assert answer is not None and answer.success, answer
         assert 'RMS' in answer.message
-        assert len(h.joint_states) > n_js + 100  # not blocked by the waiting service
+        assert len(h.joint_states) > n_js + 50  # not blocked by the waiting service
         tool0, _ = kinematics.fk_pose(ROBOT, h.q())
         assert np.linalg.norm(tool0 - positions[-1]) < 0.005
     finally:
         h.node.set_parameters([Parameter('auto_execute', value=True),
                                Parameter('orientation_mode', value='path')])
+
+
+def test_latched_path_from_before_start_up_is_stored_not_run(h):
+    """An executor started after a latched path was published receives it but does not
+    run it by itself (a restarted executor must not replay an old motion)."""
+    n_before = len(h.results)
+    h.publish(cv.arrays_to_path(np.zeros((0, 3))))  # refused by the running executor
+    h.next_result(n_before)
+    late = PathExecutor(context=h.node.context, namespace='/late')
+    h.spinner.add_node(late)
+    try:
+        h.wait(lambda: late._last_path is not None, 10.0, 'the latched path')
+        time.sleep(1.0)
+        assert len(h.results) == n_before + 1  # no second refusal: it did not run
+    finally:
+        h.spinner.remove_node(late)
+        late.destroy_node()
 
 
 # --------------------------------------------------------------------------- pure planning

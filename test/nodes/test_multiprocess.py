@@ -38,7 +38,7 @@ from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS, SENSOR_QOS  # noqa: E402
+from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -65,7 +65,8 @@ class Client:
         self.tcp = None
         self.results = []
         self.demos = []
-        self.node.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, SENSOR_QOS)
+        # reliable: rclpy's MultiThreadedExecutor busy-loops on best-effort subscriptions
+        self.node.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, RELIABLE_QOS)
         self.node.create_subscription(DiagnosticStatus, '/samlfd/execution_result',
                                       self._on_result, RELIABLE_QOS)
         self.node.create_subscription(Path, '/samlfd/demonstration', self._on_demo,

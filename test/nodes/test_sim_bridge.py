@@ -23,7 +23,7 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import RELIABLE_QOS, SENSOR_QOS  # noqa: E402
+from samlfd_ros.nodes.common import RELIABLE_QOS  # noqa: E402
 from samlfd_ros.nodes.sim_bridge import SimBridge  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -43,10 +43,10 @@ class Probe:
         self.joint_states = []   # (wall time, q (6,), stamp [s], names)
         self.tcp = None
         self.clock = []
-        # best effort on purpose: the reliable stream must serve a sensor-QoS subscriber
-        self.node.create_subscription(JointState, '/joint_states', self._on_js, SENSOR_QOS)
-        self.node.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, SENSOR_QOS)
-        self.node.create_subscription(Clock, '/clock', self._on_clock, SENSOR_QOS)
+        # reliable: rclpy's MultiThreadedExecutor busy-loops on best-effort subscriptions
+        self.node.create_subscription(JointState, '/joint_states', self._on_js, RELIABLE_QOS)
+        self.node.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, RELIABLE_QOS)
+        self.node.create_subscription(Clock, '/clock', self._on_clock, RELIABLE_QOS)
         self.traj_pub = self.node.create_publisher(JointTrajectory, TRAJ_TOPIC, RELIABLE_QOS)
         self.hand_pub = self.node.create_publisher(PoseStamped, '/teach/hand_target',
                                                    RELIABLE_QOS)
