@@ -142,15 +142,18 @@ def plot_regions(samlfd, path, resolution: int = 120) -> Path:
         fig = plt.figure(figsize=(6, 5.5))
         ax = fig.add_subplot(projection='3d')
         best = r.best.reshape(grid.shape)
-        filled = np.ones(grid.shape, dtype=bool)
-        colours = np.empty(grid.shape + (4,))
+        # The largest region is drawn as faint dots so the others stay visible as cubes.
+        majority = int(np.bincount(r.best, minlength=len(labels)).argmax())
+        colours = np.zeros(grid.shape + (4,))
         for i, name in enumerate(labels):
-            rgba = matplotlib.colors.to_rgba(colour_of(name, i), alpha=0.55)
-            colours[best == i] = rgba
+            colours[best == i] = matplotlib.colors.to_rgba(colour_of(name, i), alpha=0.8)
         edges = [np.concatenate([a - np.diff(a).mean() / 2, [a[-1] + np.diff(a).mean() / 2]])
                  for a in grid.axes]
         ex, ey, ez = np.meshgrid(*edges, indexing='ij')
-        ax.voxels(ex, ey, ez, filled, facecolors=colours, edgecolor='k', linewidth=0.2)
+        ax.voxels(ex, ey, ez, best != majority, facecolors=colours, edgecolor='k',
+                  linewidth=0.2)
+        pts = grid.points[r.best == majority]
+        ax.scatter(*pts.T, color=colour_of(labels[majority], majority), s=6, alpha=0.35)
         X = samlfd.demo.positions
         ax.plot(X[:, 0], X[:, 1], X[:, 2], 'k', lw=2)
         ax.set_title(f'SAMLfD regions ({samlfd.config.metric})')

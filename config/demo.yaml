@@ -1,0 +1,18 @@
+# samlfd-demo (make demo): defaults of the end-to-end demo; every key can be overridden
+# on the command line (samlfd-demo --help).
+samlfd_demo:
+  skill: reach            # reach | lasa:<Shape> (drawn on a vertical plane) | csv:<file>
+  skill_length: 0.30      # [m] size of the taught motion
+  hand_speed: 0.12        # [m/s] speed of the scripted hand during teaching
+  grid: 7                 # grid points per dimension (7 x 7 x 7 around the initial point)
+  metric: frechet         # similarity metric (samlfd list metrics)
+  representations: [ja, lte, dmp]
+  points: []              # new initial points [[x, y, z], ...] [m]; [] = chosen in regions
+  executions: 3           # how many new points when points is empty
+  rate_factor: 1.0        # simulation speed relative to real time
+  speed_scale: 0.5        # executor speed scaling of the UR5e joint limits
+  n_samples: 200          # the processed demonstration's sample count
+  out: ''                 # '' = output/demo-<timestamp>
+  from_bag: ''            # a bag to replay instead of teaching
+  domain_id: -1           # -1 = a random private ROS_DOMAIN_ID
+  timeout: 120.0          # [s] limit of any single step
