@@ -112,7 +112,7 @@ def min_jerk(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 
 
 def skill_path(skill: str, start: np.ndarray, length: float) -> np.ndarray:
-    """The hand's path (N, 3) [m] in base_link for a skill, beginning at ``start``."""
+    """Return the hand's path (N, 3) [m] in base_link for a skill, from ``start``."""
     if skill == 'reach':
         # Reach forward and across, descend onto a button, press 3 cm, lift a little.
         above = start + np.array([0.12, -0.10, -0.10]) * (length / 0.30)
@@ -319,7 +319,7 @@ class Demo:
         self.say(f'  regions: {shares}')
 
     def _local_model(self, demo_msg):
-        """The same SAMLfD the server computed, rebuilt here for figures and point choice."""
+        """Rebuild the SAMLfD the server computed, for figures and the choice of points."""
         from .core.framework import SAMLfD
         from .nodes.samlfd_server import config_from_params, demonstration_from_path
         values = {'representations': list(self.s.representations), 'metric': self.s.metric,

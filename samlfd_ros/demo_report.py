@@ -30,7 +30,7 @@ def _num(v, default=float('nan')) -> float:
 
 
 def summary_table(report: Dict) -> str:
-    """A short plain-text table of the executions and where the files are."""
+    """Return a short plain-text table of the executions and where the files are."""
     lines = [f'{"#":<3}{"point [m]":<28}{"representation":<16}{"similarity":>11}'
              f'{"IK [mm]":>9}{"RMS [mm]":>10}{"max [mm]":>10}  result']
     for k, run in enumerate(report.get('executions', []), 1):
@@ -125,7 +125,7 @@ def write_figures(demo, out: Path) -> List[str]:
 
 
 def _snapshot(demo, path: Path):
-    """A MuJoCo picture of the arm in its final pose, when offscreen rendering works."""
+    """Render the arm in its final pose with MuJoCo, when offscreen rendering works."""
     try:
         from .robot.sim import Simulator
         sim = Simulator()

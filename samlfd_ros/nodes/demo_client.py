@@ -91,8 +91,8 @@ class DemoClient(Node):
 
     def _client(self, srv_type, name):
         if name not in self._service_clients:
-            self._service_clients[name] = self.create_client(srv_type, name,
-                                                     callback_group=self._group)
+            self._service_clients[name] = self.create_client(
+                srv_type, name, callback_group=self._group)
         return self._service_clients[name]
 
     def wait_for_services(self, names: Sequence[str], timeout: float,
@@ -109,7 +109,7 @@ class DemoClient(Node):
                    '/joint_states and /tcp_pose')
 
     def wait_for_demonstration(self, timeout: float) -> Path:
-        """The demonstration Path (latched on /samlfd/demonstration)."""
+        """Return the demonstration Path (latched on /samlfd/demonstration)."""
         self._wait(lambda: self._demo is not None, timeout, '/samlfd/demonstration')
         return self._demo
 
@@ -164,13 +164,13 @@ class DemoClient(Node):
 
     # -- state ---------------------------------------------------------------------------
     def tcp_pose(self) -> Tuple[np.ndarray, np.ndarray]:
-        """The latest tool0 pose: position (3,) [m] and quaternion (4,) x, y, z, w."""
+        """Return the latest tool0 pose: position (3,) [m], quaternion (4,) x, y, z, w."""
         with self._lock:
             pos, quat, _, _ = cv.pose_stamped_to_arrays(self._tcp)
         return pos, quat
 
     def joint_positions(self) -> Tuple[List[str], np.ndarray]:
-        """The latest joint names and positions [rad]."""
+        """Return the latest joint names and positions [rad]."""
         with self._lock:
             msg = self._joint_state
         return list(msg.name), np.asarray(msg.position, float)
