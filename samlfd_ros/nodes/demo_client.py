@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from . import conversions as cv
-from .common import LATCHED_QOS, RELIABLE_QOS, SENSOR_QOS
+from .common import LATCHED_QOS, RELIABLE_QOS
 
 POLL = 0.02  # [s] how often waits look again
 
@@ -39,10 +39,12 @@ class DemoClient(Node):
         self._demo: Optional[Path] = None
         self._info: List[DiagnosticStatus] = []
         self._results: List[DiagnosticStatus] = []
-        # joint states and tcp pose: sensor data, the latest sample is what matters
-        self.create_subscription(JointState, '/joint_states', self._on_joints, SENSOR_QOS,
+        # Joint states and tcp pose reliable, not sensor-data QoS: under rclpy's
+        # MultiThreadedExecutor a best-effort subscription busy-loops (see executor.py);
+        # sim_bridge publishes them reliable, as ros2_control's broadcaster does.
+        self.create_subscription(JointState, '/joint_states', self._on_joints, RELIABLE_QOS,
                                  callback_group=self._group)
-        self.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, SENSOR_QOS,
+        self.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, RELIABLE_QOS,
                                  callback_group=self._group)
         # the demonstration is latched: a late subscriber still gets it
         self.create_subscription(Path, '/samlfd/demonstration', self._on_demo, LATCHED_QOS,
