@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Time the full metric-bias study (Hertel & Ahmadzadeh, ICAR 2021, Sec. IV-A), issue 5.
 
 26 single-pattern LASA shapes x the paper's eleven metrics = 286 (shape, metric)

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Launch the SAMLfD pipeline on a full ROS 2 Jazzy install (`launch` is not on PyPI).
 
     ros2 launch samlfd_ros samlfd.launch.py [use_sim_time:=true]

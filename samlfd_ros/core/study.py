@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """The paper's LASA studies (Hertel & Ahmadzadeh, ICAR 2021, Sec. IV), parallel and resumable.
 
 Metric bias ("Quantitative Metric Evaluations"): for every single-pattern LASA
@@ -73,13 +75,13 @@ INCONCLUSIVE_COLOUR = '#000000'
 
 
 def paper_metrics(hausdorff: str = 'directed') -> Tuple[str, ...]:
-    """The paper's eleven metrics (registry keys, sorted), with the chosen Hausdorff variant."""
+    """Return the paper's eleven metrics (registry keys, sorted), one Hausdorff variant."""
     check_choice('hausdorff', hausdorff, tuple(HAUSDORFF_VARIANTS))
     return tuple(sorted(_PAPER_METRICS_BUT_HAUSDORFF + (HAUSDORFF_VARIANTS[hausdorff],)))
 
 
 def single_pattern_shapes() -> Tuple[str, ...]:
-    """The 26 LASA shapes with one motion pattern (every shape but Multi_Models_1..4)."""
+    """Return the 26 single-pattern LASA shapes (every shape but Multi_Models_1..4)."""
     return tuple(s for s in lasa_shapes() if not s.startswith('Multi_Models'))
 
 
@@ -164,7 +166,7 @@ class StudySettings:
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def samlfd_config(self, metric: str, curve_length: float) -> SAMLfDConfig:
-        """The framework configuration of one task (demo of the given curve length)."""
+        """Return the framework configuration of one task (demo of the given curve length)."""
         return SAMLfDConfig(
             representations=self.representations,
             representation_params=self.representation_params, metric=metric,
@@ -312,7 +314,7 @@ def _load_cached(path: Path) -> Optional[Dict[str, np.ndarray]]:
 
 def decide(shares: Mapping[str, float], representations: Sequence[str],
            margin: float) -> str:
-    """The decision of one metric from its shares of points won (fractions of all points).
+    """Decide for one metric from its shares of points won (fractions of all points).
 
     The representation with the largest share wins the metric ('JA', 'LTE', ...)
     when its share exceeds the runner-up's by more than ``margin``; otherwise (close
@@ -379,7 +381,7 @@ class MetricBiasResult:
         return rows
 
     def to_markdown(self) -> str:
-        """The table as Markdown (percent, one decimal)."""
+        """Return the table as Markdown (percent, one decimal)."""
         names = self.label_names
         head = ['metric'] + [f'{n.upper() if n != INCONCLUSIVE else n} %' for n in names] + \
             ['points', 'decision', 'favours']
@@ -392,7 +394,7 @@ class MetricBiasResult:
         return '\n'.join(lines) + '\n'
 
     def to_csv(self) -> str:
-        """The table as CSV (shares in percent, full precision)."""
+        """Return the table as CSV (shares in percent, full precision)."""
         names = self.label_names
         lines = [','.join(['metric'] + [f'{n}_percent' for n in names] +
                           ['points', 'decision', 'favours'])]
@@ -402,7 +404,7 @@ class MetricBiasResult:
         return '\n'.join(lines) + '\n'
 
     def settings_record(self) -> dict:
-        """What settings.json holds: every setting, the shapes, metrics and the run."""
+        """Return what settings.json holds: every setting, the shapes, metrics and the run."""
         return {'study': 'metric-bias', 'paper': 'Hertel & Ahmadzadeh, ICAR 2021, Sec. IV-A',
                 'settings': self.settings.to_dict(), 'settings_hash': self.settings.task_hash(),
                 'shapes': list(self.shapes), 'metrics': list(self.metrics),
@@ -513,7 +515,7 @@ def _cache_path(cache_dir: Path, shape: str, metric: str) -> Path:
 
 
 def plot_metric_bias(result: MetricBiasResult, path) -> Path:
-    """The paper's figure: one small map per (shape, metric), rows shapes, columns metrics.
+    """Plot the paper's figure: a small map per (shape, metric), rows shapes, columns metrics.
 
     Each map is the grid around the initial point (x right, y up), coloured by the
     point's label: JA red, LTE green (other representations their plotting colour),
@@ -585,7 +587,7 @@ class CompareResult:
         return self.regions.similarity.max(axis=1)
 
     def record(self) -> dict:
-        """What compare.json holds."""
+        """Return what compare.json holds."""
         r = self.regions
         return {'study': 'compare', 'paper': 'Hertel & Ahmadzadeh, ICAR 2021, Sec. IV-B',
                 'shape': self.shape, 'metric': self.metric, 'settings': self.settings.to_dict(),

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """executor: drive the arm along a reproduced tool path and report how well it followed.
 
 Interfaces (DESIGN.md section 4):
@@ -180,7 +182,7 @@ def plan_execution(robot, path: cv.PathArrays, q_now: np.ndarray, *, frame_id: s
                    fixed_orientation: Sequence[float] = (0.0, 1.0, 0.0, 0.0),
                    speed_scale: float = 0.5, max_joint_step: float = 0.25,
                    approach_tolerance: float = 1e-3) -> ExecutionPlan:
-    """The ExecutionPlan for a tool path from joint state q_now (n,) [rad].
+    """Plan the execution of a tool path from joint state q_now (n,) [rad].
 
     Raises PlanningError naming the reason (empty, NaN, frame, orientation, the first
     unreachable waypoint) before anything is sent.
@@ -242,8 +244,11 @@ class TrackingErrors:
 
 def tracking_errors(robot, plan: ExecutionPlan, stamps: np.ndarray, q_measured: np.ndarray
                     ) -> TrackingErrors:
-    """Compare FK of measured joints (N, n) at times stamps (N,) [s, from the trajectory
-    start] with the plan: planned tool0 linearly interpolated in time between points."""
+    """Compare the FK of measured joints with the planned tool0 path.
+
+    q_measured (N, n) at stamps (N,) [s, from the trajectory start]; the planned tool0
+    is linearly interpolated in time between points.
+    """
     from samlfd_ros.robot import kinematics
     if stamps.shape[0] == 0:
         return TrackingErrors(math.nan, math.nan, math.nan, 0)

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """sim_bridge: the MuJoCo UR5e as a ROS 2 robot (a stand-in for the UR driver).
 
 Interfaces (DESIGN.md section 4):
@@ -169,12 +171,12 @@ class SimBridge(Node):
             self._thread.start()
 
     def sim_time(self) -> float:
-        """Current simulation clock [s] (continuous over resets)."""
+        """Return the simulation clock [s] (continuous over resets)."""
         with self._lock:
             return self._time_offset + self._sim.time
 
     def real_time_factor(self) -> float:
-        """Simulated seconds per wall second since the physics thread started."""
+        """Return simulated seconds per wall second since the physics thread started."""
         if self._wall_started is None:
             return 0.0
         wall = time.monotonic() - self._wall_started

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests of the paper's LASA studies (samlfd_ros.core.study; Hertel & Ahmadzadeh, ICAR 2021)."""
 import csv
 import json

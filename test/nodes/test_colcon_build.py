@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """`colcon build` of the package, and the installed executables answering --ros-args.
 
 The source tree is copied to a temporary directory first (colcon and setuptools write

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests for the executor node, in-process with an in-process sim_bridge."""
 import contextlib
 import os

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests for launch/samlfd.launch.py: it builds (full ROS installs) and names real executables."""
 import ast
 import importlib.util

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """The whole pipeline as four OS processes talking over Fast DDS: teach, record, learn,
 reproduce from a new start, execute.
 

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests for the sim_bridge node, in-process: streams, trajectories, teaching, reset, clock."""
 import contextlib
 import os
