@@ -56,7 +56,8 @@ def call(executor, client, request, timeout):
 def core_floor_ms(positions, args, half_width, n_calls):
     """Latencies [ms] of SAMLfD.reproduce_at alone, the floor under the service."""
     from samlfd_ros.core.framework import SAMLfD
-    from samlfd_ros.nodes.samlfd_server import config_from_params, load_node_defaults
+    from samlfd_ros.nodes.common import load_node_defaults
+    from samlfd_ros.nodes.samlfd_server import config_from_params
 
     values = dict(load_node_defaults('samlfd_server'), metric=args.metric,
                   points_per_dim=args.points_per_dim)
@@ -168,7 +169,9 @@ def main(argv=None):
         node.destroy_node()
         rclpy.try_shutdown()
         if server.poll() is None:
-            server.send_signal(signal.SIGINT)
+            # SIGTERM, not SIGINT: a child of a background shell job inherits SIGINT as
+            # ignored; rclpy turns SIGTERM into a clean shutdown as well
+            server.send_signal(signal.SIGTERM)
             try:
                 server.wait(timeout=10.0)
             except subprocess.TimeoutExpired:
