@@ -117,11 +117,14 @@ def process_poses(stamps, positions, quaternions, sigma: float, n_samples: int,
 
 
 def _stream_qos(depth: int) -> QoSProfile:
-    # Best effort: a best-effort subscription matches a reliable publisher as well as a
-    # best-effort one (sensor-data QoS of real drivers), where a reliable one would not
-    # match the latter at all. The deep queue is what keeps samples on localhost.
+    # Reliable, not the sensor-data best effort: with rclpy's MultiThreadedExecutor (Jazzy
+    # wheels, Fast DDS) a best-effort subscription busy-loops a core and drops most of a
+    # 250 Hz stream (measured by the executor's author), and a recording should lose
+    # nothing. It matches sim_bridge and ros2_control's broadcaster (reliable publishers);
+    # a best-effort-only publisher would not match (set its QoS to reliable to record it).
+    # The deep queue absorbs bursts while the bag thread catches up.
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
 

@@ -77,7 +77,7 @@ class Harness:
         self.recorder = DemoRecorder(context=context, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
         self.node = rclpy.create_node('recorder_test_client', context=context)
-        # reliable publishers, as sim_bridge's: the recorder subscribes best effort
+        # reliable publishers, as sim_bridge's
         self.joint_pub = self.node.create_publisher(JointState, '/joint_states', RELIABLE_QOS)
         self.pose_pub = self.node.create_publisher(PoseStamped, '/tcp_pose', RELIABLE_QOS)
         self.start_client = self.node.create_client(Trigger, '/demo_recorder/start')
