@@ -440,9 +440,10 @@ class SAMLfD:
         names = cfg.representations
         trajectories, raw = {}, {}
         for name in names:
-            traj = self.reproduce_batch(name, p[None, :], None if q is None else q[None, :])[0]
-            trajectories[name] = traj
-            raw[name] = float(self.metric.pairwise(self.demo.positions, traj))
+            batch = self.reproduce_batch(name, p[None, :], None if q is None else q[None, :])
+            trajectories[name] = batch[0]
+            # the metric's batched (compiled) kernel: the pairwise one is the slow oracle
+            raw[name] = float(self.metric.evaluate(self.demo.positions, batch)[0])
         lo, hi = self.regions.raw_range
         sims = {k: float(np.clip(_normalise_values(v, lo, hi, self.metric.dissimilarity), 0, 1))
                 for k, v in raw.items()}
