@@ -295,7 +295,10 @@ class Demo:
         bag = Path(self.s.from_bag).resolve()
         self.say(f'replaying {bag} with bag_replay (no teaching)')
         self.report['bag'] = str(bag)
-        self.procs.start('bag_replay', {'bag': str(bag), 'topics': ['/samlfd/demonstration']})
+        # The demonstration is latched: it stays available only while its publisher
+        # lives, so bag_replay stays up until the demo stops it.
+        self.procs.start('bag_replay', {'bag': str(bag), 'topics': ['/samlfd/demonstration'],
+                                        'linger': 3600.0})
 
     def _regions(self):
         c = self.client

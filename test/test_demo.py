@@ -17,13 +17,12 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 EXE = shutil.which('samlfd-demo', path=str(Path(sys.executable).parent))
-DOMAIN = 150 + os.getpid() % 50
 
 
 def run_demo(out: Path, *extra):
     """Run samlfd-demo as a user does, in its own process; return its report.json."""
     cmd = [EXE, '--out', str(out), '--grid', '3', '--rate-factor', '2',
-           '--domain-id', str(DOMAIN), *extra]
+           '--domain-id', os.environ['ROS_DOMAIN_ID'], *extra]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=400)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert 'took' in proc.stdout and 'report.md' in proc.stdout

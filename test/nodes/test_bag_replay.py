@@ -12,8 +12,6 @@ import pytest
 
 # Own DDS domain per test process, set before rclpy initialises any context (rcl reads
 # it at init); localhost-only discovery keeps the tests off the network.
-os.environ['ROS_DOMAIN_ID'] = str(100 + os.getpid() % 100)
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 rclpy = pytest.importorskip('rclpy')
 

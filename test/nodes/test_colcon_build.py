@@ -18,8 +18,6 @@ import sys
 import pytest
 
 # Own DDS domain for this module (the processes inherit it); localhost-only discovery.
-os.environ['ROS_DOMAIN_ID'] = str(151 + os.getpid() % 40)
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 rclpy = pytest.importorskip('rclpy')
 

@@ -2,7 +2,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Tests for the executor node, in-process with an in-process sim_bridge."""
 import contextlib
-import os
 import threading
 import time
 
@@ -11,8 +10,6 @@ import pytest
 
 # Own DDS domain per test module, set before rclpy initialises any context (rcl reads it
 # at init); localhost-only discovery keeps the tests off the network.
-os.environ['ROS_DOMAIN_ID'] = str(51 + os.getpid() % 49)
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 rclpy = pytest.importorskip('rclpy')
 

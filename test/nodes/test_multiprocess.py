@@ -27,8 +27,6 @@ import numpy as np
 import pytest
 
 # Own DDS domain for this module (the processes inherit it); localhost-only discovery.
-os.environ['ROS_DOMAIN_ID'] = str(192 + os.getpid() % 40)
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 rclpy = pytest.importorskip('rclpy')
 

@@ -1,12 +1,9 @@
 # Copyright 2026 The samlfd_ros Authors
 # SPDX-License-Identifier: BSD-3-Clause
 """Tests for samlfd_ros.nodes.common: parameters, YAML defaults, QoS, run_node."""
-import os
 
 import pytest
 
-os.environ['ROS_DOMAIN_ID'] = str(100 + os.getpid() % 100)
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 rclpy = pytest.importorskip('rclpy')
 

@@ -2,7 +2,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Tests for the sim_bridge node, in-process: streams, trajectories, teaching, reset, clock."""
 import contextlib
-import os
 import threading
 import time
 
@@ -11,8 +10,6 @@ import pytest
 
 # Own DDS domain per test module, set before rclpy initialises any context (rcl reads it
 # at init); localhost-only discovery keeps the tests off the network.
-os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 50)
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 rclpy = pytest.importorskip('rclpy')
 

@@ -1,0 +1,34 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
+"""Session settings: every test module runs on a DDS domain of its own.
+
+Module-level ``os.environ`` writes all happen at collection time, before any test
+runs, so they cannot isolate modules; this module-scoped fixture sets
+ROS_DOMAIN_ID (and localhost-only discovery) while each module's tests run, and
+nodes, subprocesses and rclpy contexts created then inherit it. A pytest process
+takes a block of 40 domains chosen by its pid, so concurrent runs rarely meet.
+"""
+import itertools
+import os
+
+import pytest
+
+_BLOCK = 40
+_BASE = _BLOCK * (os.getpid() % 5)   # 0 .. 160; domains stay below Fast DDS's 232
+_NEXT = itertools.count()
+_KEYS = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')
+
+
+@pytest.fixture(scope='module', autouse=True)
+def ros_domain_id():
+    """Give the module its own ROS_DOMAIN_ID while it runs; restore the old one after."""
+    saved = {k: os.environ.get(k) for k in _KEYS}
+    domain = _BASE + next(_NEXT) % _BLOCK
+    os.environ['ROS_DOMAIN_ID'] = str(domain)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    yield domain
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
