@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Latency of samlfd_server's ~/reproduce, measured from another OS process over DDS.
 
 Starts the `samlfd_server` console script as a child process on a DDS domain of its

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Similarity regions -> visualization_msgs/MarkerArray, for RViz.
 
 Each grid point of a SAMLfD regions map becomes one sphere, coloured by the

@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """demo_recorder: record a kinesthetic demonstration into a rosbag2 bag, and publish it.
 
     ~/start (std_srvs/Trigger)  open output_dir/demo-<YYYYmmdd-HHMMSS>/ and record
@@ -85,7 +87,7 @@ class DemoTooShort(ValueError):
 
 def process_poses(stamps, positions, quaternions, sigma: float, n_samples: int,
                   method: str, min_samples: int, min_length: float) -> Demonstration:
-    """The demonstration from recorded tool poses; raises DemoTooShort with the reason.
+    """Make the demonstration from recorded tool poses; raises DemoTooShort with the reason.
 
     stamps (T,) [s], positions (T, 3) [m], quaternions (T, 4) x, y, z, w, in any order;
     sorted by stamp, a repeated stamp keeps its first pose.
@@ -226,7 +228,7 @@ class DemoRecorder(Node):
         return self._io.call(lambda: {} if self._bag is None else self._bag.counts)
 
     def _stamp_ns(self, header) -> int:
-        """The header stamp [ns], or the node clock's now when the stamp is zero."""
+        """Return the header stamp [ns], or the node clock's now when the stamp is zero."""
         ns = cv.to_nanoseconds(header.stamp)
         return ns if ns > 0 else self.get_clock().now().nanoseconds
 

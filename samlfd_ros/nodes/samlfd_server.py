@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """samlfd_server: learn a demonstration, compute similarity regions, answer reproductions.
 
 A thin adapter around samlfd_ros.core.framework.SAMLfD (DESIGN.md section 4):
@@ -473,7 +475,7 @@ class SamlfdServer(Node):
         return point
 
     def reproduce(self, start: PoseStamped, goal: PoseStamped, stamp) -> Path:
-        """The plan for a GetPlan request (start, goal); raises _Refused with the reason.
+        """Plan the answer to a GetPlan request (start, goal); raises _Refused with the reason.
 
         Publishes the plan on the reproduction topic and its report on the info topic.
         """

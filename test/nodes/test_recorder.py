@@ -1,3 +1,5 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests for the demo_recorder node: what lands in the bag, what is published, failures."""
 import os
 import threading
@@ -29,20 +31,6 @@ JOINTS = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
 DEMO = '/samlfd/demonstration'
 T0 = 5.0  # [s] first header stamp (a sim clock)
 RATE = 100.0  # [Hz]
-
-
-@pytest.fixture(scope='module', autouse=True)
-def domain():
-    """A DDS domain of this module's own, set before any of its contexts initialises."""
-    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
-    os.environ['ROS_DOMAIN_ID'] = str(51 + os.getpid() % 48)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    yield
-    for key, value in saved.items():
-        if value is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = value
 
 
 @pytest.fixture

@@ -1,6 +1,7 @@
+# Copyright 2026 The samlfd_ros Authors
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests for the samlfd_server node: regions, reproductions, bad requests, concurrency."""
 import json
-import os
 import threading
 import time
 
@@ -33,24 +34,6 @@ N_SAMPLES = 200
 # Hausdorff: the regions are split between representations for this demo (Frechet
 # lets JA win almost everywhere), and its pairwise form keeps reproduce fast.
 METRIC = 'hausdorff'
-
-
-@pytest.fixture(scope='module', autouse=True)
-def domain():
-    """A DDS domain of this module's own, set before any context of it initialises.
-
-    Module-level assignments would be overwritten by the next module pytest imports,
-    so set it here; localhost-only discovery keeps the tests off the network.
-    """
-    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
-    os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 50)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    yield
-    for key, value in saved.items():
-        if value is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = value
 
 
 def demo_arrays():
