@@ -14,7 +14,7 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from geometry_msgs.msg import PoseStamped  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -22,7 +22,7 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.common import RELIABLE_QOS, SENSOR_QOS  # noqa: E402
 from samlfd_ros.nodes.sim_bridge import SimBridge  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -42,10 +42,14 @@ class Probe:
         self.joint_states = []   # (wall time, q (6,), stamp [s], names)
         self.tcp = None
         self.clock = []
-        # reliable: rclpy's MultiThreadedExecutor busy-loops on best-effort subscriptions
-        self.node.create_subscription(JointState, '/joint_states', self._on_js, RELIABLE_QOS)
-        self.node.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, RELIABLE_QOS)
-        self.node.create_subscription(Clock, '/clock', self._on_clock, RELIABLE_QOS)
+        # Best effort on purpose: the reliable stream must serve a sensor-QoS subscriber,
+        # and a probe that cannot keep up (one GIL with the physics thread) should drop
+        # samples, not hold the publisher back. The probe spins on a SingleThreaded-
+        # Executor of its own: under a MultiThreadedExecutor best-effort subscriptions
+        # busy-loop.
+        self.node.create_subscription(JointState, '/joint_states', self._on_js, SENSOR_QOS)
+        self.node.create_subscription(PoseStamped, '/tcp_pose', self._on_tcp, SENSOR_QOS)
+        self.node.create_subscription(Clock, '/clock', self._on_clock, SENSOR_QOS)
         self.traj_pub = self.node.create_publisher(JointTrajectory, TRAJ_TOPIC, RELIABLE_QOS)
         self.hand_pub = self.node.create_publisher(PoseStamped, '/teach/hand_target',
                                                    RELIABLE_QOS)
@@ -113,7 +117,7 @@ def ctx():
 
 @pytest.fixture
 def bridge(ctx):
-    """(SimBridge at rate_factor 4, Probe), both spun by a MultiThreadedExecutor."""
+    """(SimBridge at rate_factor 4, Probe): bridge and probe on executors of their own."""
     with _running(ctx, rate_factor=4.0) as pair:
         yield pair
 
@@ -125,15 +129,18 @@ def _running(ctx, **params):
     probe = Probe(ctx)
     executor = MultiThreadedExecutor(context=ctx)
     executor.add_node(node)
-    executor.add_node(probe.node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
+    probe_executor = SingleThreadedExecutor(context=ctx)
+    probe_executor.add_node(probe.node)
+    threads = [threading.Thread(target=e.spin, daemon=True) for e in (executor, probe_executor)]
+    for thread in threads:
+        thread.start()
     try:
         probe.wait(lambda: len(probe.joint_states) > 2, what='first joint states')
         yield node, probe
     finally:
-        executor.shutdown()
-        thread.join(timeout=2.0)
+        for e, thread in zip((executor, probe_executor), threads):
+            e.shutdown()
+            thread.join(timeout=2.0)
         node.destroy_node()
         probe.node.destroy_node()
 
