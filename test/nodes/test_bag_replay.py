@@ -36,15 +36,6 @@ T0_NS = 1_000_000_000_000
 GAPS = [0.0, 0.04, 0.10, 0.02, 0.06, 0.08, 0.03, 0.12, 0.05, 0.04]
 
 
-@pytest.fixture
-def ctx():
-    """A private rclpy context, shut down after the test."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    context.try_shutdown()
-
-
 class Spinner:
     """Spin nodes in a background thread for the length of a with block."""
 

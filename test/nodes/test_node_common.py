@@ -27,15 +27,6 @@ SPECS = [
 ]
 
 
-@pytest.fixture
-def ctx():
-    """A private rclpy context, shut down after the test."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    context.try_shutdown()
-
-
 def test_descriptors_carry_description_type_and_range():
     """Descriptors hold the description, the inferred type, ranges and read-only."""
     rate = SPECS[0].descriptor()

@@ -33,15 +33,6 @@ T0 = 5.0  # [s] first header stamp (a sim clock)
 RATE = 100.0  # [Hz]
 
 
-@pytest.fixture
-def ctx():
-    """A private rclpy context, shut down after the test."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    context.try_shutdown()
-
-
 def wait_for(predicate, timeout=10.0):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:

@@ -121,15 +121,6 @@ def wait_for(predicate, timeout=10.0):
 
 
 @pytest.fixture
-def ctx():
-    """A private rclpy context, shut down after the test."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    context.try_shutdown()
-
-
-@pytest.fixture
 def harness_factory(ctx):
     made = []
 

@@ -107,15 +107,6 @@ class Probe:
 
 
 @pytest.fixture
-def ctx():
-    """A private rclpy context, shut down after the test."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    context.try_shutdown()
-
-
-@pytest.fixture
 def bridge(ctx):
     """(SimBridge at rate_factor 4, Probe): bridge and probe on executors of their own."""
     with _running(ctx, rate_factor=4.0) as pair:
