@@ -49,8 +49,11 @@ class Harness:
         # samples, not a dense stream
         self.sim = SimBridge(context=context, parameter_overrides=[
             Parameter('rate_factor', value=3.0), Parameter('publish_rate', value=100.0)])
+        # In-process the simulation can fall well below real time (one GIL for three
+        # nodes); tracking is judged on sim time, so only the wall-clock allowance grows.
+        params = dict({'timeout_margin': 90.0}, **(executor_params or {}))
         self.node = PathExecutor(context=context, parameter_overrides=[
-            Parameter(k, value=v) for k, v in (executor_params or {}).items()])
+            Parameter(k, value=v) for k, v in params.items()])
         self.client = rclpy.create_node('client', context=context)
         self.lock = threading.Lock()
         self.results = []
@@ -78,7 +81,7 @@ class Harness:
         with self.lock:
             self.joint_states.append(q)
 
-    def wait(self, predicate, timeout=40.0, what='condition'):
+    def wait(self, predicate, timeout=120.0, what='condition'):
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             with self.lock:
@@ -93,7 +96,7 @@ class Harness:
             time.sleep(0.01)
         self.path_pub.publish(msg)
 
-    def next_result(self, n_before, timeout=40.0):
+    def next_result(self, n_before, timeout=120.0):
         self.wait(lambda: len(self.results) > n_before, timeout, 'an execution result')
         with self.lock:
             return self.results[n_before]
