@@ -40,6 +40,25 @@ def _staircase_j(i, t, m):
     return (i * (m - 1)) // (t - 1)
 
 
+@njit(cache=True, fastmath=False, inline='always')
+def _greedy_step(a, b, i, j):
+    """Return the next cell (i, j) of the greedy coupling: the cheapest admissible step."""
+    t = a.shape[0]
+    m = b.shape[0]
+    if i == t - 1:
+        return i, j + 1
+    if j == m - 1:
+        return i + 1, j
+    c_d = _sqdist(a, i + 1, b, j + 1)
+    c_i = _sqdist(a, i + 1, b, j)
+    c_j = _sqdist(a, i, b, j + 1)
+    if c_d <= c_i and c_d <= c_j:
+        return i + 1, j + 1
+    if c_i <= c_j:
+        return i + 1, j
+    return i, j + 1
+
+
 @njit(cache=True, fastmath=False)
 def _frechet_bound(a, b):
     """Squared Fréchet value of the better of two admissible couplings (an upper bound)."""
@@ -50,21 +69,7 @@ def _frechet_bound(a, b):
     j = 0
     greedy = _sqdist(a, 0, b, 0)
     while i < t - 1 or j < m - 1:
-        if i == t - 1:
-            j += 1
-        elif j == m - 1:
-            i += 1
-        else:
-            c_d = _sqdist(a, i + 1, b, j + 1)
-            c_i = _sqdist(a, i + 1, b, j)
-            c_j = _sqdist(a, i, b, j + 1)
-            if c_d <= c_i and c_d <= c_j:
-                i += 1
-                j += 1
-            elif c_i <= c_j:
-                i += 1
-            else:
-                j += 1
+        i, j = _greedy_step(a, b, i, j)
         c = _sqdist(a, i, b, j)
         if c > greedy:
             greedy = c
@@ -90,21 +95,7 @@ def _dtw_bound(a, b):
     j = 0
     greedy = np.sqrt(_sqdist(a, 0, b, 0))
     while i < t - 1 or j < m - 1:
-        if i == t - 1:
-            j += 1
-        elif j == m - 1:
-            i += 1
-        else:
-            c_d = _sqdist(a, i + 1, b, j + 1)
-            c_i = _sqdist(a, i + 1, b, j)
-            c_j = _sqdist(a, i, b, j + 1)
-            if c_d <= c_i and c_d <= c_j:
-                i += 1
-                j += 1
-            elif c_i <= c_j:
-                i += 1
-            else:
-                j += 1
+        i, j = _greedy_step(a, b, i, j)
         # same summation order as the programme along this path: d = c + previous
         greedy = np.sqrt(_sqdist(a, i, b, j)) + greedy
     stair = 0.0
