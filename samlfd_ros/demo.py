@@ -31,6 +31,8 @@ from typing import Dict, List
 import numpy as np
 import yaml
 
+from .core.errors import InvalidInputError
+from .core.validation import check_known_keys
 from .paths import config_file
 
 NODES = ('sim_bridge', 'demo_recorder', 'samlfd_server', 'executor')
@@ -61,10 +63,10 @@ class DemoSettings:
     def from_yaml(cls, path: Path) -> 'DemoSettings':
         data = yaml.safe_load(path.read_text()) or {}
         data = data.get('samlfd_demo', data)
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise SystemExit(f'{path}: unknown demo setting(s) {sorted(unknown)}; valid: '
-                             f'{sorted(cls.__dataclass_fields__)}')
+        try:
+            check_known_keys('demo setting', data, cls.__dataclass_fields__)
+        except InvalidInputError as exc:
+            raise SystemExit(f'{path}: {exc}') from None
         return cls(**data)
 
 

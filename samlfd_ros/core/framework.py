@@ -40,7 +40,7 @@ from .errors import InvalidInputError, NotFittedError
 from .grid import Grid, make_grid
 from .representations import create as create_representation
 from .representations import Representation
-from .validation import as_float_array, check_choice
+from .validation import as_float_array, check_choice, check_known_keys
 
 LOG = logging.getLogger(__name__)
 
@@ -137,11 +137,7 @@ class SAMLfDConfig:
     @classmethod
     def from_dict(cls, d: Mapping) -> 'SAMLfDConfig':
         """Inverse of :meth:`to_dict`; unknown keys raise naming the valid ones."""
-        valid = set(cls.__dataclass_fields__)
-        unknown = set(d) - valid
-        if unknown:
-            raise InvalidInputError(
-                f'unknown SAMLfD setting(s) {sorted(unknown)}; valid: {sorted(valid)}')
+        check_known_keys('SAMLfD setting', d, cls.__dataclass_fields__)
         d = dict(d)
         for key in ('representations', 'priority'):
             if key in d:

@@ -56,7 +56,7 @@ from .demonstration import Demonstration, RESAMPLE_METHODS
 from .errors import InvalidInputError
 from .framework import inconclusive_mask, normalise, Regions, SAMLfD, SAMLfDConfig
 from .io import lasa_shapes, load_lasa
-from .validation import check_choice
+from .validation import check_choice, check_known_keys
 
 LOG = logging.getLogger(__name__)
 
@@ -149,11 +149,7 @@ class StudySettings:
     @classmethod
     def from_dict(cls, d: Mapping) -> 'StudySettings':
         """Inverse of :meth:`to_dict`; unknown keys raise naming the valid ones."""
-        valid = set(cls.__dataclass_fields__)
-        unknown = set(d) - valid
-        if unknown:
-            raise InvalidInputError(
-                f'unknown study setting(s) {sorted(unknown)}; valid: {sorted(valid)}')
+        check_known_keys('study setting', d, cls.__dataclass_fields__)
         return cls(**dict(d))
 
     def task_hash(self) -> str:

@@ -52,6 +52,14 @@ def check_choice(name: str, value, choices: Sequence[str]) -> str:
     return value
 
 
+def check_known_keys(what: str, keys, valid) -> None:
+    """Raise if ``keys`` holds names not in ``valid``, naming them and the valid ones."""
+    unknown = set(keys) - set(valid)
+    if unknown:
+        raise InvalidInputError(
+            f'unknown {what}(s) {sorted(unknown)}; valid: {sorted(valid)}')
+
+
 def check_positive(name: str, value, strict: bool = True) -> float:
     """Return ``value`` as float if it is finite and > 0 (>= 0 when not strict)."""
     try:
