@@ -65,12 +65,13 @@ class Harness:
         self.regions = []
         self.infos = []
         self.plans = []
-        self.client.create_subscription(MarkerArray, '/samlfd/regions', self.regions.append,
-                                        LATCHED_QOS)
-        self.client.create_subscription(DiagnosticStatus, '/samlfd/reproduction_info',
-                                        self.infos.append, RELIABLE_QOS)
-        self.client.create_subscription(Path, '/samlfd/reproduction', self.plans.append,
-                                        LATCHED_QOS)
+        self._subs = [
+            self.client.create_subscription(MarkerArray, '/samlfd/regions',
+                                            self.regions.append, LATCHED_QOS),
+            self.client.create_subscription(DiagnosticStatus, '/samlfd/reproduction_info',
+                                            self.infos.append, RELIABLE_QOS),
+            self.client.create_subscription(Path, '/samlfd/reproduction', self.plans.append,
+                                            LATCHED_QOS)]
         self.executor = MultiThreadedExecutor(num_threads=4, context=context)
         self.executor.add_node(self.server)
         self.executor.add_node(self.client)
@@ -78,6 +79,10 @@ class Harness:
         self._thread.start()
         assert self.compute.wait_for_service(timeout_sec=5.0)
         assert self.reproduce_client.wait_for_service(timeout_sec=5.0)
+        # Publish only once matched both ways: a sample sent while discovery is still
+        # pairing the endpoints is the one thing these tests do not mean to exercise.
+        assert wait_for(lambda: self.demo_pub.get_subscription_count() > 0 and all(
+            sub.get_publisher_count() > 0 for sub in self._subs))
 
     def call(self, client, request, timeout=30.0):
         future = client.call_async(request)
@@ -229,19 +234,6 @@ def test_auto_compute_and_end_point_requests_ignore_start(harness_factory):
     np.testing.assert_allclose(got, reference.trajectory, rtol=0, atol=1e-9)
 
 
-class LogWatch:
-    """The node's log lines (rcutils writes them to the stderr file descriptor)."""
-
-    def __init__(self, capfd):
-        self._capfd = capfd
-        self._text = ''
-
-    @property
-    def text(self):
-        self._text += self._capfd.readouterr().err
-        return self._text
-
-
 def _error_infos(h, n):
     assert wait_for(lambda: sum(cv.diagnostic_to_dict(i)['level_name'] == 'ERROR'
                                 for i in h.infos) >= n)
@@ -249,7 +241,7 @@ def _error_infos(h, n):
             if cv.diagnostic_to_dict(i)['level_name'] == 'ERROR']
 
 
-def test_bad_requests_get_an_empty_plan_and_a_reason(harness_factory, capfd):
+def test_bad_requests_get_an_empty_plan_and_a_reason(harness_factory, node_log):
     """Before a demo, bad demos, NaN points and foreign frames: empty plan, reason logged
     and published as an ERROR report, and the next good request is still answered."""
     h = harness_factory(metric=METRIC, points_per_dim=4)
@@ -260,7 +252,7 @@ def test_bad_requests_get_an_empty_plan_and_a_reason(harness_factory, capfd):
     assert 'no demonstration yet' in _error_infos(h, 1)[-1]
 
     # refused demonstrations: a foreign frame, too few poses; the server keeps none
-    log = LogWatch(capfd)
+    log = node_log()
     h.publish_demo(demo_path(frame_id='world'), wait_learned=False)
     assert wait_for(lambda: "in frame 'world'" in log.text), log.text
     h.demo_pub.publish(cv.arrays_to_path(positions[:2]))
