@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from typing import Mapping, Optional, Sequence, Tuple, Union
+from typing import List, Mapping, Optional, Sequence, Tuple, Union
 
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -94,6 +94,24 @@ def _split_ns(name: str, seconds: float) -> Tuple[int, int]:
     if not -_INT32_MAX - 1 <= sec <= _INT32_MAX:
         raise ValueError(f'{name} = {seconds} s does not fit the int32 seconds of the message')
     return sec, nanosec
+
+
+def _split_ns_array(name: str, seconds: np.ndarray) -> Tuple[List[int], List[int]]:
+    """_split_ns for an array of non-negative times [s]; (sec list, nanosec list)."""
+    seconds = np.asarray(seconds, dtype=np.float64)
+    if not np.all(np.isfinite(seconds)):
+        raise ValueError(f'{name} must be finite')
+    if np.any(seconds < 0):
+        raise ValueError(f'a Time cannot be negative, got {name} down to {seconds.min()} s')
+    sec = np.floor(seconds)
+    nanosec = np.round((seconds - sec) * _NS_PER_S)  # half to even, as round() above
+    carry = nanosec == _NS_PER_S
+    sec[carry] += 1
+    nanosec[carry] = 0
+    if np.any(sec > _INT32_MAX):
+        raise ValueError(f'{name} up to {seconds.max()} s do not fit the int32 seconds of '
+                         'the message')
+    return sec.astype(np.int64).tolist(), nanosec.astype(np.int64).tolist()
 
 
 def to_time_msg(seconds: float) -> Time:
@@ -185,16 +203,23 @@ def arrays_to_path(positions, quaternions=None, stamps=None,
     msg = Path()
     msg.header.frame_id = frame_id
     msg.header.stamp = _stamp_msg(stamp)
+    # Python lists and direct field writes: this runs on every ~/reproduce answer, and
+    # per-element float() calls and Time constructors double its cost.
+    xyz, xyzw = positions.tolist(), quaternions.tolist()
+    secs = nanosecs = None
+    if stamps is not None:
+        secs, nanosecs = _split_ns_array('stamps', stamps)
     poses = []
     for i in range(n_poses):
         ps = PoseStamped()
-        ps.header.frame_id = frame_id
-        if stamps is not None:
-            ps.header.stamp = to_time_msg(stamps[i])
-        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = (
-            float(v) for v in positions[i])
+        header = ps.header
+        header.frame_id = frame_id
+        if secs is not None:
+            header.stamp.sec, header.stamp.nanosec = secs[i], nanosecs[i]
+        p = ps.pose.position
+        p.x, p.y, p.z = xyz[i]
         o = ps.pose.orientation
-        o.x, o.y, o.z, o.w = (float(v) for v in quaternions[i])
+        o.x, o.y, o.z, o.w = xyzw[i]
         poses.append(ps)
     msg.poses = poses
     return msg

@@ -70,6 +70,23 @@ def test_arrays_to_path_bad_inputs(kwargs, needle):
         cv.arrays_to_path(**kwargs)
 
 
+def test_path_pose_stamps_match_the_scalar_split():
+    """Pose stamps are split exactly as to_time_msg splits each one: epoch-sized
+    stamps, a nanosecond carry, zero; a negative or non-finite stamp is refused."""
+    stamps = np.array([0.0, 0.5, 1.9999999999, 1.7e9 + 0.123456789, 2.0 ** 31 - 1.0,
+                       12.000000001])
+    msg = cv.arrays_to_path(np.zeros((len(stamps), 3)), stamps=stamps)
+    for pose, seconds in zip(msg.poses, stamps):
+        expected = cv.to_time_msg(seconds)
+        assert (pose.header.stamp.sec, pose.header.stamp.nanosec) == (
+            expected.sec, expected.nanosec)
+        assert type(pose.header.stamp.sec) is int
+    with pytest.raises(ValueError, match='negative'):
+        cv.arrays_to_path(np.zeros((2, 3)), stamps=[1.0, -0.5])
+    with pytest.raises(ValueError, match='int32'):
+        cv.arrays_to_path(np.zeros((2, 3)), stamps=[1.0, 2.0 ** 31 + 5.0])
+
+
 def test_path_rejects_mixed_frames():
     """A pose in another frame than its path is refused rather than silently mixed."""
     msg = cv.arrays_to_path(np.zeros((2, 3)), frame_id='base_link')
