@@ -11,7 +11,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+import gc
 import math
+import queue
+import threading
 from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -29,7 +32,7 @@ from samlfd_ros.paths import config_file
 __all__ = [
     'SENSOR_QOS', 'RELIABLE_QOS', 'LATCHED_QOS',
     'ParamSpec', 'declare_params', 'validate_params', 'load_node_defaults',
-    'with_defaults', 'run_node',
+    'with_defaults', 'run_node', 'DeferredPublisher', 'settle_heap',
 ]
 
 # --------------------------------------------------------------------------- QoS
@@ -249,6 +252,72 @@ def load_node_defaults(node_name: str, path=None) -> Dict[str, Any]:
 
 # --------------------------------------------------------------------------- main()
 
+def settle_heap() -> None:
+    """Collect garbage, then move every live object out of the cyclic collector's reach.
+
+    A node's heap is mostly what lives as long as the process (numpy, scipy, numba,
+    rclpy, MuJoCo, the node, a learned model): about 140,000 objects in samlfd_server.
+    CPython's full collections walk all of them, 60-70 ms with the GIL held, and a node
+    that builds messages per request (a 200-pose Path is ~1,400 objects) triggers one
+    every few seconds: measured as a 40-50 ms stall of every ~100th ~/reproduce. After
+    gc.freeze() collections only walk what was made since. Frozen objects are still
+    freed by reference counting; only reference cycles among them are kept for good.
+    Call it after start-up and after building anything long-lived (new regions).
+    """
+    gc.collect()
+    gc.freeze()
+
+
+class DeferredPublisher:
+    """Publish from a thread of its own, in order, once the queuing callback has returned.
+
+    A service that also announces its answer on topics (samlfd_server's plan and report)
+    would otherwise convert and send those messages before its response: with a 200-pose
+    Path that is about 2 ms of every round trip. `defer(build, publisher)` queues
+    `publisher.publish(build())`; build runs on the publishing thread as well. A failure
+    to publish (the node going away) is logged, never raised into the node.
+    """
+
+    def __init__(self, node: Node, name: str = 'publisher'):
+        self._node = node
+        self._queue: 'queue.SimpleQueue' = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._run, name=f'{node.get_name()}_{name}',
+                                        daemon=True)
+        self._thread.start()
+
+    def defer(self, build: Callable[[], Any], publisher) -> None:
+        """Queue publisher.publish(build())."""
+        self._queue.put((build, publisher))
+
+    def flush(self, timeout: float = 5.0) -> bool:
+        """Block until everything queued so far is published; False on timeout."""
+        done = threading.Event()
+        self._queue.put((done.set, None))
+        return done.wait(timeout)
+
+    def close(self, timeout: float = 5.0) -> None:
+        """Publish what is queued, then stop the thread."""
+        self._queue.put(None)
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout)
+
+    def _run(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            build, publisher = item
+            try:
+                msg = build()
+                if publisher is not None:
+                    publisher.publish(msg)
+            except Exception as exc:  # noqa: BLE001 - a lost report must not kill the node
+                try:
+                    self._node.get_logger().warning(f'could not publish: {exc!r}')
+                except Exception:  # noqa: BLE001 - the node is already gone
+                    pass
+
+
 def run_node(node_factory: Callable[[], Node], args: Optional[List[str]] = None,
              num_threads: Optional[int] = None) -> int:
     """Run a node (every node's main()), as ros2/demos on jazzy, with a MultiThreadedExecutor.
@@ -265,11 +334,16 @@ def run_node(node_factory: Callable[[], Node], args: Optional[List[str]] = None,
     node = None
     try:
         node = node_factory()
+        settle_heap()
         executor = MultiThreadedExecutor(num_threads=num_threads)
         executor.add_node(node)
         done = getattr(node, 'done', None)
         if isinstance(done, Future):
-            executor.spin_until_future_complete(done)
+            # not spin_until_future_complete: in rclpy 7.1 each of its rounds adds a
+            # done-callback to the future, so a long run piles up thousands of them
+            done.add_done_callback(lambda _: executor.wake())
+            while rclpy.ok(context=executor.context) and not done.done():
+                executor.spin_once(timeout_sec=0.5)
         else:
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

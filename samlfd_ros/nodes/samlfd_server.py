@@ -59,9 +59,9 @@ from samlfd_ros.core.framework import Regions, SAMLfD, SAMLfDConfig
 from samlfd_ros.core.representations import available as available_representations
 from samlfd_ros.nodes import bag_io
 from samlfd_ros.nodes import conversions as cv
-from samlfd_ros.nodes.common import (declare_params, LATCHED_QOS, load_node_defaults,
-                                     ParamSpec, RELIABLE_QOS, run_node, validate_params,
-                                     with_defaults)
+from samlfd_ros.nodes.common import (declare_params, DeferredPublisher, LATCHED_QOS,
+                                     load_node_defaults, ParamSpec, RELIABLE_QOS, run_node,
+                                     settle_heap, validate_params, with_defaults)
 from samlfd_ros.nodes.markers import INCONCLUSIVE, regions_marker_array
 
 NODE_NAME = 'samlfd_server'
@@ -246,6 +246,8 @@ class SamlfdServer(Node):
         # Reports are events, one per request: reliable, not latched.
         self._info_pub = self.create_publisher(
             DiagnosticStatus, params['info_topic'], RELIABLE_QOS)
+        # The plan and report of a reproduce go out after its response, not before it.
+        self._after_reply = DeferredPublisher(self, 'reports')
         # The recorder publishes the demonstration latched; match it to get it late.
         self._demo_sub = self.create_subscription(
             Path, params['demo_topic'], self._on_demonstration, LATCHED_QOS,
@@ -326,6 +328,7 @@ class SamlfdServer(Node):
                 else:
                     self.get_logger().debug(
                         f'metric kernels ready in {time.perf_counter() - t0:.2f} s')
+            settle_heap()  # the kernels and their dispatchers live as long as the node
         if not demo_bag or self._closing.is_set():
             return
         try:
@@ -396,6 +399,7 @@ class SamlfdServer(Node):
         summary['metric'] = config.metric
         summary['point_of_interest'] = mode
         summary['wall_time_s'] = round(elapsed, 4)
+        settle_heap()  # the new model stays until the next compute
         return True, json.dumps(summary)
 
     def _publish_regions(self, regions: Regions) -> None:
@@ -457,8 +461,9 @@ class SamlfdServer(Node):
 
     def _refuse(self, reason: str, values: Mapping[str, object]) -> None:
         self.get_logger().error(f'reproduce refused: {reason}')
-        self._info_pub.publish(cv.diagnostic_status(
-            f'{self.get_name()}/reproduction', 'ERROR', reason, values))
+        name = f'{self.get_name()}/reproduction'
+        self._after_reply.defer(lambda: cv.diagnostic_status(name, 'ERROR', reason, values),
+                                self._info_pub)
 
     # ------------------------------------------------------------------ reproduce
 
@@ -512,10 +517,11 @@ class SamlfdServer(Node):
         # time in this node until the plan is ready (the rest of a round trip is
         # executor and DDS), so a slow answer can be told apart from a slow network
         values['service_ms'] = (time.perf_counter() - started) * 1e3
-        self._reproduction_pub.publish(plan)
+        self._after_reply.defer(lambda: plan, self._reproduction_pub)
         level = 'OK' if rep.classifier_agreed else 'WARN'
-        self._info_pub.publish(cv.diagnostic_status(
-            f'{self.get_name()}/reproduction', level, rep.message, values))
+        name = f'{self.get_name()}/reproduction'
+        self._after_reply.defer(
+            lambda: cv.diagnostic_status(name, level, rep.message, values), self._info_pub)
         self.get_logger().debug(f'reproduce from {point.tolist()}: {rep.message}')
         return plan
 
@@ -544,6 +550,7 @@ class SamlfdServer(Node):
         self._closing.set()
         if self._startup.is_alive() and self._startup is not threading.current_thread():
             self._startup.join(timeout=5.0)
+        self._after_reply.close()
         return super().destroy_node()
 
 

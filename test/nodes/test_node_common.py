@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Tests for samlfd_ros.nodes.common: parameters, YAML defaults, QoS, run_node."""
 
+import threading
+
 import pytest
 
 
@@ -149,3 +151,40 @@ def test_run_node_treats_ctrl_c_as_normal_exit():
 
     assert common.run_node(factory, args=[]) == 0
     assert not rclpy.ok()
+
+
+class _RecordingPublisher:
+    """Stands in for an rclpy Publisher inside this unit test of DeferredPublisher."""
+
+    def __init__(self):
+        self.published = []
+        self.threads = set()
+
+    def publish(self, msg):
+        self.threads.add(threading.get_ident())
+        self.published.append(msg)
+
+
+def test_deferred_publisher_keeps_order_survives_failures_and_drains_on_close(ctx):
+    """Messages go out in queuing order from another thread; a build that raises is
+    logged and skipped; close() publishes what is still queued."""
+    node = Node('deferred_publisher_test', context=ctx)
+    try:
+        deferred = common.DeferredPublisher(node)
+        pub = _RecordingPublisher()
+        gate = threading.Event()
+        deferred.defer(lambda: gate.wait(5.0) and 0, pub)  # holds the thread a moment
+        for i in range(1, 50):
+            deferred.defer(lambda i=i: i, pub)
+        deferred.defer(lambda: 1 / 0, pub)  # a failing build
+        deferred.defer(lambda: 'after the failure', pub)
+        assert pub.published == []  # nothing is published on the queuing thread
+        gate.set()
+        assert deferred.flush(timeout=5.0)
+        assert pub.published == list(range(50)) + ['after the failure']
+        assert threading.get_ident() not in pub.threads
+        deferred.defer(lambda: 'last', pub)
+        deferred.close()
+        assert pub.published[-1] == 'last'
+    finally:
+        node.destroy_node()
