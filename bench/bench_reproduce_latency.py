@@ -11,6 +11,7 @@ and prints p50 / p99 / max of the round trip in ms (target: p99 under 20 ms).
         [--samples 200] [--points-per-dim 9]
 """
 import argparse
+import gc
 import json
 import os
 import signal
@@ -30,6 +31,7 @@ from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 from nav_msgs.srv import GetPlan  # noqa: E402
 from rcl_interfaces.srv import GetParameters  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
@@ -48,8 +50,18 @@ def demo_path(n_samples):
 
 
 def call(executor, client, request, timeout):
+    """One service call, spinning this process's executor until the answer is in.
+
+    Not executor.spin_until_future_complete: in rclpy 7.1 every one of its spin_once
+    rounds adds a wake() done-callback to the future; when the future completes, each
+    becomes a task that wakes the executor again, so the next call starts with that many
+    immediate wake-ups, spins that many more rounds, and the client busy-loops ever
+    harder. Measured here it turned a 0.4 ms trivial round trip into 6-45 ms.
+    """
     future = client.call_async(request)
-    executor.spin_until_future_complete(future, timeout_sec=timeout)
+    deadline = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=max(0.0, deadline - time.monotonic()))
     if not future.done():
         raise TimeoutError(f'{client.srv_name} did not answer within {timeout} s')
     return future.result()
@@ -126,6 +138,12 @@ def main(argv=None):
               f'{args.samples}-sample demo, computed in {summary["wall_time_s"]:.2f} s; '
               f'shares {summary["shares"]}')
 
+        # This client turns every 200-pose answer into ~1,400 Python objects, so CPython's
+        # collector runs a full pass over the whole heap (rclpy, numpy, ...) about every
+        # 50 calls, 20-50 ms each: that is this process's pause, not the server's. Freeze
+        # what exists now (the long-lived heap); the answers are still collected.
+        gc.collect()
+        gc.freeze()
         rng = np.random.default_rng(args.seed)
         half_width = 0.25 * float(np.sum(np.linalg.norm(np.diff(positions, axis=0), axis=1)))
         request = GetPlan.Request()
@@ -145,6 +163,15 @@ def main(argv=None):
         p50, p99, worst = np.percentile(lat, 50), np.percentile(lat, 99), lat.max()
         print(f'reproduce x {len(lat)}: p50 {p50:.2f} ms, p99 {p99:.2f} ms, '
               f'max {worst:.2f} ms, mean {lat.mean():.2f} ms ({empty} empty plans)')
+        # the client's own part of each round trip: rclpy turning the answer into Python
+        # objects (a C++ client or `ros2 service call` pays its own, different price)
+        raw = serialize_message(plan)
+        t0 = time.perf_counter()
+        for _ in range(50):
+            deserialize_message(raw, Path)
+        unpack_ms = (time.perf_counter() - t0) / 50 * 1e3
+        print(f'of which this Python client spends {unpack_ms:.2f} ms per answer making '
+              f'the {len(plan.poses)}-pose Path into Python objects')
         executor.spin_once(timeout_sec=0.5)  # the last reports
         served = np.array(service_ms[10:])
         if served.size:
