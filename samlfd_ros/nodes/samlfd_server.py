@@ -26,6 +26,11 @@ regions. A compute builds a new SAMLfD and swaps it in under a lock when done; a
 reproduction reads one consistent snapshot. Grid and metric parameters are read when
 a compute starts, so a change takes effect at the next compute_regions.
 
+Latency (bench/bench_reproduce_latency.py): the plan's copy on /samlfd/reproduction
+and the report go out from a publishing thread after the response, and the heap is
+frozen out of the garbage collector after start-up and after each compute
+(common.settle_heap), since a full pass over it stalls a request by ~60 ms.
+
 Positions are (T, 3) [m] in frame_id, time-first; quaternions x, y, z, w.
 """
 from __future__ import annotations
@@ -482,7 +487,8 @@ class SamlfdServer(Node):
     def reproduce(self, start: PoseStamped, goal: PoseStamped, stamp) -> Path:
         """Plan the answer to a GetPlan request (start, goal); raises _Refused with the reason.
 
-        Publishes the plan on the reproduction topic and its report on the info topic.
+        Queues the plan for the reproduction topic and its report for the info topic;
+        both go out after the response (DeferredPublisher).
         """
         started = time.perf_counter()
         learned = self.learned
