@@ -20,4 +20,12 @@ samlfd_server:
     auto_compute: true           # compute regions when a demonstration arrives
     n_samples: 200               # resample demonstrations longer than this; 0 = never
     resample_method: arc-length  # arc-length, time or douglas-peucker
+    ja:
+      lam: 30.0                  # [-] lambda on normalised time: a new start decays as exp(-lam t / 2)
+    lte:
+      constraints: hard          # hard (endpoints met exactly) or soft (weighted)
+    dmp:
+      K: 400.0                   # [-] stiffness on normalised time, damping 2 sqrt(K)
+      n_basis: 50                # basis functions of the forcing term
+      alpha_s: 8.0               # [-] phase decay
     marker_scale: 0.0            # [m] sphere size of the regions markers; 0 = auto

@@ -114,15 +114,40 @@ PARAMS = [
               range=(0, 100000, 1)),
     ParamSpec('resample_method', 'arc-length', 'How long demonstrations are resampled',
               choices=RESAMPLE_METHODS),
+    # Representation settings (the core's defaults; DESIGN.md section 1).
+    ParamSpec('ja.lam', 30.0, 'JA lambda on normalised time t in [0, 1]: a new start '
+              'decays towards the demonstration like exp(-lam t / 2) [-]',
+              range=(0.1, 1e4, 0.0)),
+    ParamSpec('lte.constraints', 'hard', 'LTE endpoint constraints: hard (met exactly) '
+              'or soft (weighted, about 5 digits less exact)', choices=('hard', 'soft')),
+    ParamSpec('dmp.K', 400.0, 'DMP stiffness K on normalised time, damping 2 sqrt(K) [-]',
+              range=(1.0, 1e5, 0.0)),
+    ParamSpec('dmp.n_basis', 50, 'DMP basis functions of the forcing term [-]',
+              range=(2, 1000, 1)),
+    ParamSpec('dmp.alpha_s', 8.0, 'DMP phase decay alpha_s [-]', range=(0.1, 100.0, 0.0)),
     ParamSpec('marker_scale', 0.0, 'Sphere diameter of the regions markers; 0 = 40 % of '
               'the grid spacing [m]', range=(0.0, 1.0, 0.0)),
 ]
+
+#: The representation parameters the node exposes, with the type each constructor takes.
+REPRESENTATION_PARAMS = {'ja': {'lam': float}, 'lte': {'constraints': str},
+                         'dmp': {'K': float, 'n_basis': int, 'alpha_s': float}}
 
 # Fixed classifier settings besides C (the core's defaults: RBF on standardised points).
 _CLASSIFIER_FIXED = {'kernel': 'rbf', 'gamma': 'scale'}
 
 
 # --------------------------------------------------------------------------- pure helpers
+
+def representation_params(values: Mapping[str, object]) -> Dict[str, Dict[str, object]]:
+    """{representation: {constructor argument: value}} from the 'ja.lam'-style parameters."""
+    out: Dict[str, Dict[str, object]] = {}
+    for key, value in values.items():
+        rep, dot, arg = key.partition('.')
+        if dot and rep in REPRESENTATION_PARAMS and arg in REPRESENTATION_PARAMS[rep]:
+            out.setdefault(rep, {})[arg] = REPRESENTATION_PARAMS[rep][arg](value)
+    return out
+
 
 def config_from_params(values: Mapping[str, object]) -> Tuple[SAMLfDConfig, str]:
     """(SAMLfDConfig, request mode) from parameter values; raises SamlfdError if invalid.
@@ -143,6 +168,7 @@ def config_from_params(values: Mapping[str, object]) -> Tuple[SAMLfDConfig, str]
         half_width=half_width if half_width > 0 else None,
         robust_threshold=threshold if threshold > 0 else None,
         classifier_params=dict(_CLASSIFIER_FIXED, C=float(values['classifier_c'])),
+        representation_params=representation_params(values),
         selection=str(values['selection']),
     )
     return config, mode

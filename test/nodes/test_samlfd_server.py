@@ -139,10 +139,10 @@ def harness_factory(ctx):
         h.close()
 
 
-def core_reference(points_per_dim, point_of_interest='start', **overrides):
+def core_reference(points_per_dim, point_of_interest='start', metric=METRIC, **overrides):
     """SAMLfD computed directly, without the node, from the same demo and settings."""
     positions, _, _ = demo_arrays()
-    config = SAMLfDConfig(representations=('ja', 'lte', 'dmp'), metric=METRIC,
+    config = SAMLfDConfig(representations=('ja', 'lte', 'dmp'), metric=metric,
                           point_of_interest=point_of_interest, points_per_dim=points_per_dim,
                           classifier_params={'C': 100.0, 'kernel': 'rbf', 'gamma': 'scale'},
                           **overrides)
@@ -322,6 +322,35 @@ def test_parameter_changes_are_validated(harness_factory):
     assert server.set_parameters([Parameter('metric', value='dtw')])[0].successful
     assert server.set_parameters([Parameter('representations', value=['lte', 'dmp'])]
                                  )[0].successful
+
+
+def test_representation_parameters_reach_the_core(harness_factory):
+    """ja.lam, lte.constraints and dmp.* (config/samlfd_server.yaml) are passed to the
+    representations: the reply equals the core run with the same representation_params,
+    and differs from the defaults'. A value out of range or unknown is refused."""
+    settings = {'ja.lam': 6.0, 'dmp.K': 150.0, 'dmp.n_basis': 30, 'dmp.alpha_s': 4.0,
+                'lte.constraints': 'soft'}
+    # SSE weighs the whole path; a start offset alone decides Hausdorff and Frechet here
+    h = harness_factory(metric='sse', points_per_dim=4, **settings)
+    h.publish_demo()
+    assert wait_for(lambda: h.server.learned is not None)
+    positions, _, _ = demo_arrays()
+    point = positions[0] + np.array([0.03, -0.02, 0.01])
+    h.reproduce(start=point)
+    assert wait_for(lambda: h.infos)
+    info = cv.diagnostic_to_dict(h.infos[-1])['values']
+
+    params = {'ja': {'lam': 6.0}, 'lte': {'constraints': 'soft'},
+              'dmp': {'K': 150.0, 'n_basis': 30, 'alpha_s': 4.0}}
+    tuned = core_reference(4, metric='sse', representation_params=params).reproduce_at(point)
+    default = core_reference(4, metric='sse').reproduce_at(point)
+    for name in ('ja', 'lte', 'dmp'):
+        assert float(info[f'raw.{name}']) == pytest.approx(tuned.raw[name], rel=1e-9), name
+    for name in ('ja', 'dmp'):  # soft LTE is within ~1e-5 of hard, so not told apart here
+        assert abs(tuned.raw[name] / default.raw[name] - 1.0) > 1e-3, name
+
+    for name, value in (('ja.lam', -1.0), ('dmp.n_basis', 1), ('lte.constraints', 'x')):
+        assert not h.server.set_parameters([Parameter(name, value=value)])[0].successful
 
 
 def test_learns_from_a_bag_at_start_up(harness_factory, tmp_path):
