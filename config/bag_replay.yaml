@@ -7,6 +7,7 @@ bag_replay:
     loop: false        # start again when the bag ends
     paused: false      # hold playback while true; settable at run time
     start_delay: 0.5   # [s] let DDS discovery match subscribers before the first message
+    clock: 0.0         # [Hz] publish the bag's time on /clock (ros2 bag play --clock); 0 = off
     linger: 1.0        # [s] stay up after the last message for reliable / latched delivery
     # topics: every topic when unset (the default). Not written as [] here because rcl's
     # params-file parser cannot type an empty list; set e.g. topics: ['/joint_states'].

@@ -307,11 +307,21 @@ class Demo:
         self.say('computing similarity regions ...')
         demo_msg = c.wait_for_demonstration(self.s.timeout)
         t0 = time.monotonic()
-        ok, msg = c.call_trigger('/samlfd_server/compute_regions', self.s.timeout)
+        # This client having the latched demonstration does not mean the server has it
+        # yet (each subscription is matched and served on its own): ask again while it
+        # answers 'no demonstration yet'.
+        while True:
+            t_call = time.monotonic()
+            ok, msg = c.call_trigger('/samlfd_server/compute_regions', self.s.timeout)
+            if ok or 'no demonstration yet' not in msg or \
+                    t_call - t0 > self.s.timeout:
+                break
+            self.procs.check_alive()
+            time.sleep(0.2)
         if not ok:
             raise RuntimeError(f'compute_regions failed: {msg}')
         summary = json.loads(msg)
-        summary['wall_time_s'] = round(time.monotonic() - t0, 3)
+        summary['wall_time_s'] = round(time.monotonic() - t_call, 3)
         self.report['regions'] = summary
         from .nodes.conversions import path_to_arrays
         arrays = path_to_arrays(demo_msg)

@@ -10,7 +10,13 @@ topic with the QoS its recording publisher offered, so a latched topic such as
 Timing: message k is published at t_0 + sum_{i<=k} (stamp_i - stamp_{i-1}) / rate on the
 monotonic clock, so the schedule does not drift, a changed rate takes effect from the
 next message, and pausing shifts the rest of the schedule. Header stamps inside the
-messages are left as recorded; no /clock is published (sim_bridge owns /clock).
+messages are left as recorded.
+
+/clock: with clock:=<Hz> (as `ros2 bag play --clock <Hz>`) the bag's own time is
+published on /clock at that rate, so use_sim_time nodes run on the recording's
+timeline: it moves at `rate` times real time from each message's stamp, holds while
+paused, and stays at the last stamp after the end. Off by default, because sim_bridge
+owns /clock when it runs.
 
 Run:  bag_replay --ros-args -p bag:=/path/to/bag -p rate:=2.0
 """
@@ -21,13 +27,15 @@ import threading
 import time
 from typing import Dict, List, Optional
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 from samlfd_ros.nodes import bag_io
-from samlfd_ros.nodes.common import (declare_params, load_node_defaults, ParamSpec,
-                                     run_node, validate_params, with_defaults)
+from samlfd_ros.nodes.common import (CLOCK_QOS, declare_params, load_node_defaults,
+                                     ParamSpec, run_node, validate_params, with_defaults)
 
 NODE_NAME = 'bag_replay'
 
@@ -43,6 +51,9 @@ PARAMS = [
     ParamSpec('start_delay', 0.5, 'Wait before the first message so DDS discovery can '
               'match subscribers; volatile messages sent before a match are lost [s]',
               range=(0.0, 60.0, 0.0)),
+    ParamSpec('clock', 0.0, "Publish the bag's time on /clock at this rate, as ros2 bag "
+              'play --clock; 0 = off (sim_bridge owns /clock) [Hz]',
+              range=(0.0, 1000.0, 0.0), read_only=True),
     ParamSpec('linger', 1.0, 'Stay up after the last message, so reliable messages are '
               'delivered and latched topics still reach late subscribers [s]',
               range=(0.0, 3600.0, 0.0)),
@@ -90,6 +101,21 @@ class BagReplay(Node):
             f'{", latched" if info[t].transient_local else ""})' for t in self.topics)
         self.get_logger().info(f'bag {self.bag}: will play {self._n_messages} messages on '
                                f'{len(self.topics)} topic(s): {described}')
+        # The playback position, for /clock: (monotonic s, bag ns, rate) of the last
+        # message published, and the monotonic time a pause began (None: playing).
+        self._position_lock = threading.Lock()
+        self._position: Optional[tuple] = None
+        self._paused_at: Optional[float] = None
+        self._next_stamp_ns: Optional[int] = None
+        self._playing = False
+        self._clock_pub = None
+        if params['clock'] > 0:
+            self._clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
+            # a steady timer: the node's own ROS clock may be the /clock it publishes
+            self.create_timer(1.0 / params['clock'], self._publish_clock,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.get_logger().info(f"publishing the bag's time on /clock at "
+                                   f"{params['clock']:g} Hz")
         if autostart:
             self._thread = threading.Thread(target=self._run, name='bag_replay', daemon=True)
             self._thread.start()
@@ -127,15 +153,69 @@ class BagReplay(Node):
             else:
                 target += max(0, stamp_ns - prev_stamp_ns) * 1e-9 / self._param('rate')
             prev_stamp_ns = stamp_ns
+            self._set_next_stamp(stamp_ns)  # /clock waits here if this message is late
             target = self._sleep_until(target)
             if target is None:
                 break
+            self._set_position(target, stamp_ns)
             self._topic_publishers[topic].publish(raw)
             published += 1
+        with self._position_lock:
+            self._playing = False  # /clock holds the last stamp
+            self._next_stamp_ns = None
         elapsed = time.monotonic() - started
         self.get_logger().info(f'published {published} of {self._n_messages} messages '
                                f'in {elapsed:.2f} s')
         return published
+
+    def bag_time_ns(self, now: Optional[float] = None) -> Optional[int]:
+        """The playback position on the bag's timeline [ns] at monotonic time now.
+
+        None before the first message. Between messages it advances at `rate` from the
+        last message's stamp; it holds while paused and after the last message.
+        """
+        now = time.monotonic() if now is None else now
+        with self._position_lock:
+            if self._position is None:
+                return None
+            mono, stamp_ns, rate = self._position
+            if not self._playing:
+                return stamp_ns
+            if self._paused_at is not None:
+                now = self._paused_at
+            advanced = stamp_ns + int(max(0.0, now - mono) * rate * 1e9)
+            # never past the next message still to go out, so /clock never steps back
+            return advanced if self._next_stamp_ns is None else min(
+                advanced, max(stamp_ns, self._next_stamp_ns))
+
+    def _set_position(self, mono: float, stamp_ns: int) -> None:
+        with self._position_lock:
+            self._position = (mono, stamp_ns, float(self._param('rate')))
+            self._playing = True
+
+    def _set_next_stamp(self, stamp_ns: int) -> None:
+        with self._position_lock:
+            self._next_stamp_ns = stamp_ns
+
+    def _set_paused(self, paused: bool) -> None:
+        """Hold the /clock position while paused; shift its anchor by the pause after."""
+        with self._position_lock:
+            now = time.monotonic()
+            if paused and self._paused_at is None:
+                self._paused_at = now
+            elif not paused and self._paused_at is not None:
+                if self._position is not None:
+                    mono, stamp_ns, rate = self._position
+                    self._position = (mono + now - self._paused_at, stamp_ns, rate)
+                self._paused_at = None
+
+    def _publish_clock(self) -> None:
+        stamp_ns = self.bag_time_ns()
+        if stamp_ns is not None:
+            sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+            msg = ClockMsg()
+            msg.clock.sec, msg.clock.nanosec = int(sec), int(nanosec)
+            self._clock_pub.publish(msg)
 
     def stop(self) -> None:
         """Ask a running replay (and the autostart loop) to end after the current message."""
@@ -156,6 +236,7 @@ class BagReplay(Node):
             if self._param('paused'):
                 if not was_paused:
                     self.get_logger().info('paused (set paused:=false to resume)')
+                    self._set_paused(True)
                     was_paused = True
                 pause_start = time.monotonic()
                 self._stop.wait(_SLEEP_SLICE)
@@ -163,6 +244,7 @@ class BagReplay(Node):
                 continue
             if was_paused:
                 self.get_logger().info('resumed')
+                self._set_paused(False)
                 was_paused = False
             remaining = target - time.monotonic()
             if remaining <= 0:

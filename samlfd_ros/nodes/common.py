@@ -6,7 +6,7 @@
 - ParamSpec + declare_params + validate_params: each parameter declared once, with its
   description and range, defaulted from config/<node>.yaml (load_node_defaults) and
   checked again whenever someone sets it at run time.
-- SENSOR_QOS, RELIABLE_QOS, LATCHED_QOS: the three QoS choices of the package.
+- SENSOR_QOS, RELIABLE_QOS, LATCHED_QOS, CLOCK_QOS: the QoS choices of the package.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ import yaml
 from samlfd_ros.paths import config_file
 
 __all__ = [
-    'SENSOR_QOS', 'RELIABLE_QOS', 'LATCHED_QOS',
+    'SENSOR_QOS', 'RELIABLE_QOS', 'LATCHED_QOS', 'CLOCK_QOS',
     'ParamSpec', 'declare_params', 'validate_params', 'load_node_defaults',
     'with_defaults', 'run_node', 'DeferredPublisher', 'settle_heap',
 ]
@@ -56,6 +56,13 @@ RELIABLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+# /clock: only the newest time matters, so depth 1; reliable so that it also matches a
+# reliable subscriber, while rclpy's TimeSource subscribes best effort.
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
 
 
 # --------------------------------------------------------------------------- parameters

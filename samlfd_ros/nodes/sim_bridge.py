@@ -44,15 +44,15 @@ import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from samlfd_ros.nodes import conversions as cv
-from samlfd_ros.nodes.common import (declare_params, load_node_defaults, ParamSpec,
-                                     RELIABLE_QOS, run_node, validate_params, with_defaults)
+from samlfd_ros.nodes.common import (CLOCK_QOS, declare_params, load_node_defaults,
+                                     ParamSpec, RELIABLE_QOS, run_node, validate_params,
+                                     with_defaults)
 
 NODE_NAME = 'sim_bridge'
 
@@ -85,12 +85,6 @@ PARAMS = [
 # a reliable publisher serves reliable and best-effort subscribers alike, whereas a
 # best-effort one would silently not match a reliable subscriber (e.g. a recorder).
 STREAM_QOS = RELIABLE_QOS
-
-# /clock: only the newest time matters, so depth 1; reliable so that it also matches a
-# reliable subscriber, while rclpy's TimeSource subscribes best effort.
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
 
 _MAX_LAG = 0.1  # [s] wall: behind schedule by more than this, stop catching up (re-anchor)
 

@@ -19,12 +19,13 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from samlfd_ros.nodes import bag_io  # noqa: E402
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
 from samlfd_ros.nodes.bag_replay import BagReplay  # noqa: E402
-from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.common import CLOCK_QOS, LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -141,6 +142,57 @@ def test_latched_demonstration_reaches_late_subscriber(ctx, tmp_path):
         late.destroy_node()
     assert len(got) == 1
     assert got[0] == written[-1][2]
+
+
+def test_clock_follows_the_bag_timeline_and_holds_while_paused(ctx, tmp_path):
+    """clock:=200 publishes the bag's time on /clock: nothing before the first message,
+    never backwards, advancing at `rate` x real time, held while paused, and at the last
+    stamp once the bag has ended (what ros2 bag play --clock does)."""
+    bag, written = _write_bag(tmp_path / 'bag')
+    rate = 2.0
+    replay = _replay_node(ctx, bag, rate=rate, clock=200.0)
+    listener = rclpy.create_node('clock_listener', context=ctx)
+    ticks = []  # (monotonic s when received, bag time ns)
+    listener.create_subscription(
+        Clock, '/clock',
+        lambda m: ticks.append((time.monotonic(), m.clock.sec * 10 ** 9 + m.clock.nanosec)),
+        CLOCK_QOS)
+    first_ns, last_ns = written[0][1], written[-1][1]
+    try:
+        with Spinner(ctx, replay, listener):
+            deadline = time.monotonic() + 5.0
+            while replay._clock_pub.get_subscription_count() == 0:
+                assert time.monotonic() < deadline, 'no /clock subscriber matched'
+                time.sleep(0.01)
+            time.sleep(0.1)
+            assert ticks == []  # no bag time before the first message
+            player = threading.Thread(target=replay.replay_once)
+            player.start()
+            time.sleep(0.12)  # inside the bag (0.27 s long at rate 2)
+            before_pause = len(ticks)
+            replay.set_parameters([Parameter('paused', value=True)])
+            time.sleep(0.1)  # let the player see the pause
+            held_from = len(ticks)
+            time.sleep(0.3)
+            held = [ns for _, ns in ticks[held_from:]]
+            replay.set_parameters([Parameter('paused', value=False)])
+            player.join(timeout=10.0)
+            time.sleep(0.1)
+    finally:
+        replay.destroy_node()
+        listener.destroy_node()
+    stamps = np.array([ns for _, ns in ticks])
+    assert stamps.size > 20
+    assert stamps.min() >= first_ns and stamps.max() == last_ns
+    assert np.all(np.diff(stamps) >= 0), 'the bag clock went backwards'
+    assert stamps[-1] == last_ns  # held at the end
+    assert len(held) > 20 and max(held) - min(held) == 0, 'the clock moved while paused'
+    # while playing (before the pause) the bag time advances at rate x real time
+    playing = [(t, ns) for t, ns in ticks[:before_pause] if ns > first_ns]
+    assert len(playing) > 5
+    t, ns = np.array(playing).T
+    slope = np.polyfit(t - t[0], (ns - ns[0]) * 1e-9, 1)[0]
+    assert abs(slope - rate) < 0.3 * rate, slope
 
 
 def test_bad_configuration_is_refused(ctx, tmp_path):
