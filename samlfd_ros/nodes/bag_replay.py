@@ -169,7 +169,7 @@ class BagReplay(Node):
         return published
 
     def bag_time_ns(self, now: Optional[float] = None) -> Optional[int]:
-        """The playback position on the bag's timeline [ns] at monotonic time now.
+        """Return the playback position on the bag's timeline [ns] at monotonic time now.
 
         None before the first message. Between messages it advances at `rate` from the
         last message's stamp; it holds while paused and after the last message.

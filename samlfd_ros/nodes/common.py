@@ -325,6 +325,9 @@ class DeferredPublisher:
                     pass
 
 
+_SPIN_CHECK_S = 0.25  # [s] longest wait before run_node looks at the context again
+
+
 def run_node(node_factory: Callable[[], Node], args: Optional[List[str]] = None,
              num_threads: Optional[int] = None) -> int:
     """Run a node (every node's main()), as ros2/demos on jazzy, with a MultiThreadedExecutor.
@@ -345,14 +348,17 @@ def run_node(node_factory: Callable[[], Node], args: Optional[List[str]] = None,
         executor = MultiThreadedExecutor(num_threads=num_threads)
         executor.add_node(node)
         done = getattr(node, 'done', None)
-        if isinstance(done, Future):
-            # not spin_until_future_complete: in rclpy 7.1 each of its rounds adds a
-            # done-callback to the future, so a long run piles up thousands of them
-            done.add_done_callback(lambda _: executor.wake())
-            while rclpy.ok(context=executor.context) and not done.done():
-                executor.spin_once(timeout_sec=0.5)
+        if not isinstance(done, Future):
+            done = None
         else:
-            executor.spin()
+            done.add_done_callback(lambda _: executor.wake())
+        # Not executor.spin(): about one SIGINT in ten shut the context down without
+        # waking its wait (the physics thread saw it and stopped, the wait slept on), so
+        # the wait is bounded and the context checked again. Not
+        # spin_until_future_complete either: in rclpy 7.1 each of its rounds adds a
+        # done-callback to the future, so a long run piles up thousands of them.
+        while rclpy.ok(context=executor.context) and not (done is not None and done.done()):
+            executor.spin_once(timeout_sec=_SPIN_CHECK_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
