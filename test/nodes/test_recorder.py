@@ -24,6 +24,8 @@ from samlfd_ros.nodes import conversions as cv  # noqa: E402
 from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 from samlfd_ros.nodes.recorder import DemoRecorder  # noqa: E402
 
+from node_waits import wait_for  # noqa: E402
+
 pytestmark = pytest.mark.ros
 
 JOINTS = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
@@ -31,15 +33,6 @@ JOINTS = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
 DEMO = '/samlfd/demonstration'
 T0 = 5.0  # [s] first header stamp (a sim clock)
 RATE = 100.0  # [Hz]
-
-
-def wait_for(predicate, timeout=10.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return predicate()
 
 
 def tool_position(t):

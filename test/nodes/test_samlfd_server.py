@@ -26,6 +26,8 @@ from samlfd_ros.nodes import conversions as cv  # noqa: E402
 from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 from samlfd_ros.nodes.samlfd_server import SamlfdServer  # noqa: E402
 
+from node_waits import wait_for  # noqa: E402
+
 pytestmark = pytest.mark.ros
 
 DEMO = '/samlfd/demonstration'
@@ -114,15 +116,6 @@ class Harness:
         self._thread.join(timeout=5.0)
         self.server.destroy_node()
         self.client.destroy_node()
-
-
-def wait_for(predicate, timeout=10.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return predicate()
 
 
 @pytest.fixture
