@@ -118,7 +118,9 @@ def harness(executor_params=None):
         yield h
     finally:
         h.spinner.shutdown()
-        h.thread.join(timeout=2.0)
+        # under load the spin thread can still be building a wait set after 2 s; the
+        # nodes must outlive it, or rclpy raises InvalidHandle in that thread
+        h.thread.join(timeout=15.0)
         for node in (h.node, h.sim, h.client):
             node.destroy_node()
         context.try_shutdown()
