@@ -24,7 +24,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import threading
 import time
 from typing import Dict, List
 
@@ -210,18 +209,18 @@ class Demo:
     def _start_client(self):
         import rclpy
         from rclpy.executors import MultiThreadedExecutor
+        from .nodes.common import BackgroundSpinner
         from .nodes.demo_client import DemoClient
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.client = DemoClient(context=self.context)
-        self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
-        self.executor.add_node(self.client)
-        self.spin_thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.spin_thread.start()
+        executor = MultiThreadedExecutor(num_threads=4, context=self.context)
+        executor.add_node(self.client)
+        self.spinner = BackgroundSpinner(executor, name='demo_client_spin')
 
     def _stop_client(self):
         import rclpy
-        self.executor.shutdown()
+        self.spinner.close()
         self.client.destroy_node()
         rclpy.try_shutdown(context=self.context)
 

@@ -32,7 +32,8 @@ from samlfd_ros.paths import config_file
 __all__ = [
     'SENSOR_QOS', 'RELIABLE_QOS', 'LATCHED_QOS', 'CLOCK_QOS',
     'ParamSpec', 'declare_params', 'validate_params', 'load_node_defaults',
-    'with_defaults', 'run_node', 'DeferredPublisher', 'settle_heap',
+    'with_defaults', 'run_node', 'DeferredPublisher', 'settle_heap', 'spin_until',
+    'BackgroundSpinner',
 ]
 
 # --------------------------------------------------------------------------- QoS
@@ -325,7 +326,45 @@ class DeferredPublisher:
                     pass
 
 
-_SPIN_CHECK_S = 0.25  # [s] longest wait before run_node looks at the context again
+_SPIN_CHECK_S = 0.25  # [s] longest wait before spin_until looks at its conditions again
+
+
+def spin_until(executor, stop: Callable[[], bool]) -> None:
+    """Spin executor until stop() is true or its context has shut down.
+
+    Not executor.spin(): its wait has been seen to sleep on after the context shut down
+    (about one SIGINT in ten: sim_bridge's physics thread saw the shutdown and stopped,
+    the wait never woke) and after Executor.shutdown(). Each wait here is bounded by
+    _SPIN_CHECK_S, so both conditions are looked at again at least that often.
+    """
+    try:
+        while rclpy.ok(context=executor.context) and not stop():
+            executor.spin_once(timeout_sec=_SPIN_CHECK_S)
+    except ExternalShutdownException:
+        pass
+
+
+class BackgroundSpinner:
+    """Spin an executor in a daemon thread (spin_until) until close().
+
+    close() stops the loop, joins the thread, then shuts the executor down, so nodes can
+    be destroyed afterwards without a wait set still holding them.
+    """
+
+    def __init__(self, executor, name: str = 'spin'):
+        self.executor = executor
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=spin_until, args=(executor, self._stop.is_set),
+                                        name=name, daemon=True)
+        self._thread.start()
+
+    def close(self, timeout: float = 10.0) -> bool:
+        """Stop and join (up to timeout [s]), then shut the executor down; True if joined."""
+        self._stop.set()
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout)
+        self.executor.shutdown()
+        return not self._thread.is_alive()
 
 
 def run_node(node_factory: Callable[[], Node], args: Optional[List[str]] = None,
@@ -352,13 +391,9 @@ def run_node(node_factory: Callable[[], Node], args: Optional[List[str]] = None,
             done = None
         else:
             done.add_done_callback(lambda _: executor.wake())
-        # Not executor.spin(): about one SIGINT in ten shut the context down without
-        # waking its wait (the physics thread saw it and stopped, the wait slept on), so
-        # the wait is bounded and the context checked again. Not
-        # spin_until_future_complete either: in rclpy 7.1 each of its rounds adds a
+        # Not spin_until_future_complete: in rclpy 7.1 each of its rounds adds a
         # done-callback to the future, so a long run piles up thousands of them.
-        while rclpy.ok(context=executor.context) and not (done is not None and done.done()):
-            executor.spin_once(timeout_sec=_SPIN_CHECK_S)
+        spin_until(executor, lambda: done is not None and done.done())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -25,7 +25,8 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from samlfd_ros.nodes import bag_io  # noqa: E402
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
 from samlfd_ros.nodes.bag_replay import BagReplay  # noqa: E402
-from samlfd_ros.nodes.common import CLOCK_QOS, LATCHED_QOS, RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.common import (BackgroundSpinner, CLOCK_QOS, LATCHED_QOS,  # noqa: E402
+                                     RELIABLE_QOS)
 
 pytestmark = pytest.mark.ros
 
@@ -44,21 +45,14 @@ class Spinner:
         self.executor = SingleThreadedExecutor(context=context)
         for node in nodes:
             self.executor.add_node(node)
-        self._stop = False
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-
-    def _spin(self):
-        while not self._stop and self.executor.context.ok():
-            self.executor.spin_once(timeout_sec=0.01)
+        self._spinner = None
 
     def __enter__(self):
-        self._thread.start()
+        self._spinner = BackgroundSpinner(self.executor)
         return self
 
     def __exit__(self, *exc):
-        self._stop = True
-        self._thread.join(timeout=2.0)
-        self.executor.shutdown()
+        self._spinner.close()
 
 
 def _write_bag(path):

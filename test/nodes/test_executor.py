@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.common import BackgroundSpinner, LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 from samlfd_ros.nodes.executor import (path_orientations, PathExecutor,  # noqa: E402
                                        plan_execution, PlanningError)
 from samlfd_ros.nodes.sim_bridge import SimBridge  # noqa: E402
@@ -67,10 +67,10 @@ class Harness:
         self.path_pub = self.client.create_publisher(Path, '/samlfd/reproduction',
                                                      LATCHED_QOS)
         self.execute = self.client.create_client(Trigger, '/executor/execute')
-        self.spinner = MultiThreadedExecutor(num_threads=6, context=context)
+        executor = MultiThreadedExecutor(num_threads=6, context=context)
         for node in (self.sim, self.node, self.client):
-            self.spinner.add_node(node)
-        self.thread = threading.Thread(target=self.spinner.spin, daemon=True)
+            executor.add_node(node)
+        self.spinner = BackgroundSpinner(executor)
 
     def _on_result(self, msg):
         with self.lock:
@@ -111,16 +111,12 @@ def harness(executor_params=None):
     context = rclpy.Context()
     rclpy.init(context=context)
     h = Harness(context, executor_params)
-    h.thread.start()
     try:
         h.wait(lambda: len(h.joint_states) > 5 and h.node._latest is not None,
                what='joint states')
         yield h
     finally:
-        h.spinner.shutdown()
-        # under load the spin thread can still be building a wait set after 2 s; the
-        # nodes must outlive it, or rclpy raises InvalidHandle in that thread
-        h.thread.join(timeout=15.0)
+        h.spinner.close()
         for node in (h.node, h.sim, h.client):
             node.destroy_node()
         context.try_shutdown()
@@ -243,13 +239,13 @@ def test_latched_path_from_before_start_up_is_stored_not_run(h):
     h.publish(cv.arrays_to_path(np.zeros((0, 3))))  # refused by the running executor
     h.next_result(n_before)
     late = PathExecutor(context=h.node.context, namespace='/late')
-    h.spinner.add_node(late)
+    h.spinner.executor.add_node(late)
     try:
         h.wait(lambda: late._last_path is not None, 10.0, 'the latched path')
         time.sleep(1.0)
         assert len(h.results) == n_before + 1  # no second refusal: it did not run
     finally:
-        h.spinner.remove_node(late)
+        h.spinner.executor.remove_node(late)
         late.destroy_node()
 
 

@@ -38,7 +38,7 @@ from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.common import BackgroundSpinner, LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -161,10 +161,9 @@ def test_teach_record_learn_reproduce_execute_across_processes(tmp_path):
     context = rclpy.Context()
     rclpy.init(context=context)
     client = Client(context)
-    spinner = MultiThreadedExecutor(num_threads=4, context=context)
-    spinner.add_node(client.node)
-    spin_thread = threading.Thread(target=spinner.spin, daemon=True)
-    spin_thread.start()
+    executor = MultiThreadedExecutor(num_threads=4, context=context)
+    executor.add_node(client.node)
+    spinner = BackgroundSpinner(executor)
     try:
         procs['sim_bridge'] = _start('sim_bridge', ['-p', f'rate_factor:={RATE_FACTOR}'],
                                      tmp_path, env)
@@ -249,7 +248,6 @@ def test_teach_record_learn_reproduce_execute_across_processes(tmp_path):
               f'{result["message"]}')
     finally:
         _stop_all(procs)
-        spinner.shutdown()
-        spin_thread.join(timeout=2.0)
+        spinner.close()
         client.node.destroy_node()
         context.try_shutdown()

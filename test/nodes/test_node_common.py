@@ -188,3 +188,28 @@ def test_deferred_publisher_keeps_order_survives_failures_and_drains_on_close(ct
         assert pub.published[-1] == 'last'
     finally:
         node.destroy_node()
+
+
+def test_background_spinner_runs_callbacks_and_closes_promptly(ctx):
+    """Callbacks run while it spins; close() stops, joins and shuts the executor down
+    within a bounded wait even when nothing is ready to wake it."""
+    from rclpy.executors import MultiThreadedExecutor
+    import time
+    node = Node('spinner_test', context=ctx)
+    ticks = []
+    timer = node.create_timer(0.01, lambda: ticks.append(1))
+    executor = MultiThreadedExecutor(num_threads=2, context=ctx)
+    executor.add_node(node)
+    spinner = common.BackgroundSpinner(executor)
+    try:
+        deadline = time.monotonic() + 5.0
+        while len(ticks) < 5 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert len(ticks) >= 5
+        node.destroy_timer(timer)
+        time.sleep(0.1)  # idle: the spin thread sits in a wait
+        t0 = time.monotonic()
+        assert spinner.close(timeout=5.0)
+        assert time.monotonic() - t0 < 1.0
+    finally:
+        node.destroy_node()

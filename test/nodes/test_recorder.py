@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.common import BackgroundSpinner, LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 from samlfd_ros.nodes.recorder import DemoRecorder  # noqa: E402
 
 from node_waits import wait_for  # noqa: E402
@@ -57,8 +57,7 @@ class Harness:
         self.executor = MultiThreadedExecutor(num_threads=3, context=context)
         self.executor.add_node(self.recorder)
         self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self._thread.start()
+        self._spinner = BackgroundSpinner(self.executor)
         assert self.start_client.wait_for_service(timeout_sec=5.0)
         assert self.stop_client.wait_for_service(timeout_sec=5.0)
         assert wait_for(lambda: self.joint_pub.get_subscription_count() > 0
@@ -91,8 +90,7 @@ class Harness:
         return np.array(positions)
 
     def close(self):
-        self.executor.shutdown()
-        self._thread.join(timeout=5.0)
+        self._spinner.close()
         self.recorder.destroy_node()
         self.node.destroy_node()
 

@@ -23,7 +23,7 @@ from samlfd_ros.core.demonstration import Demonstration  # noqa: E402
 from samlfd_ros.core.framework import SAMLfD, SAMLfDConfig  # noqa: E402
 from samlfd_ros.nodes import bag_io  # noqa: E402
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import LATCHED_QOS, RELIABLE_QOS  # noqa: E402
+from samlfd_ros.nodes.common import BackgroundSpinner, LATCHED_QOS, RELIABLE_QOS  # noqa: E402
 from samlfd_ros.nodes.samlfd_server import SamlfdServer  # noqa: E402
 
 from node_waits import wait_for  # noqa: E402
@@ -77,8 +77,7 @@ class Harness:
         self.executor = MultiThreadedExecutor(num_threads=4, context=context)
         self.executor.add_node(self.server)
         self.executor.add_node(self.client)
-        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self._thread.start()
+        self._spinner = BackgroundSpinner(self.executor)
         assert self.compute.wait_for_service(timeout_sec=5.0)
         assert self.reproduce_client.wait_for_service(timeout_sec=5.0)
         # Publish only once matched both ways: a sample sent while discovery is still
@@ -112,8 +111,7 @@ class Harness:
             assert wait_for(lambda: self.server.demonstration is not None)
 
     def close(self):
-        self.executor.shutdown()
-        self._thread.join(timeout=5.0)
+        self._spinner.close()
         self.server.destroy_node()
         self.client.destroy_node()
 

@@ -22,7 +22,7 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from samlfd_ros.nodes import conversions as cv  # noqa: E402
-from samlfd_ros.nodes.common import RELIABLE_QOS, SENSOR_QOS  # noqa: E402
+from samlfd_ros.nodes.common import BackgroundSpinner, RELIABLE_QOS, SENSOR_QOS  # noqa: E402
 from samlfd_ros.nodes.sim_bridge import SimBridge  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -122,16 +122,13 @@ def _running(ctx, **params):
     executor.add_node(node)
     probe_executor = SingleThreadedExecutor(context=ctx)
     probe_executor.add_node(probe.node)
-    threads = [threading.Thread(target=e.spin, daemon=True) for e in (executor, probe_executor)]
-    for thread in threads:
-        thread.start()
+    spinners = [BackgroundSpinner(e) for e in (executor, probe_executor)]
     try:
         probe.wait(lambda: len(probe.joint_states) > 2, what='first joint states')
         yield node, probe
     finally:
-        for e, thread in zip((executor, probe_executor), threads):
-            e.shutdown()
-            thread.join(timeout=2.0)
+        for spinner in spinners:
+            spinner.close()
         node.destroy_node()
         probe.node.destroy_node()
 
