@@ -21,8 +21,10 @@ For a demonstration X (T, n) and representations r = 1..R:
    documented rule (``tie_break``), never by list order alone; a point is
    "inconclusive" (the paper's 10 % rule) when the runner-up reaches at least
    (1 - ``inconclusive_fraction``) of the best's S;
-6. a classifier (sklearn SVC by default, any sklearn classifier accepted) fitted on
-   (point -> best) gives the similarity regions for unseen points;
+6. a classifier fitted on (point -> best) gives the similarity regions for unseen
+   points: by default scikit-learn's SVC on standardised points, as the authors' code
+   (:mod:`.classifier` fits that model through libsvm directly), or any sklearn
+   classifier given;
 7. robust regions (``robust_threshold``): where the best S is below the threshold
    the point belongs to an explicit class ``NONE`` and :meth:`SAMLfD.reproduce_at`
    says no representation reaches it;
@@ -52,6 +54,7 @@ from typing import Callable, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from . import classifier as classifier_mod
 from . import metrics as metrics_mod
 from .demonstration import Demonstration
 from .errors import InvalidInputError, NotFittedError, DataFileError, SamlfdError
@@ -92,7 +95,7 @@ class SAMLfDConfig:
     inconclusive_fraction: the paper's 10 % rule.
     robust_threshold: None, or a similarity in (0, 1] below which a point is NONE.
     classifier: 'svc' (RBF C-support vector classifier on standardised points).
-    classifier_params: keyword arguments of the classifier.
+    classifier_params: keyword arguments of sklearn's SVC (see :mod:`.classifier`).
     selection: which representation :meth:`SAMLfD.reproduce_at` runs: 'classifier'
       (the region's, as the paper) or 'exact' (the best evaluated at that point).
     metric_samples: None (the metric sees every sample) or N: curves longer than N
@@ -136,6 +139,8 @@ class SAMLfDConfig:
         check_choice('tie_break', self.tie_break, TIE_BREAKS)
         check_choice('selection', self.selection, SELECTIONS)
         check_choice('classifier', self.classifier, ('svc',))
+        if set(self.classifier_params) <= set(classifier_mod.FAST_PARAMS):
+            classifier_mod.check_params(self.classifier_params)  # others: sklearn's, at fit
         prio = tuple(self.priority) or reps
         if sorted(set(prio) & set(reps)) != sorted(reps):
             raise InvalidInputError(
@@ -471,30 +476,41 @@ class SAMLfD:
                  progress: Optional[Callable[[int], None]] = None) -> np.ndarray:
         """Raw metric values (G,) of representation ``name`` at points (G, n)."""
         metric = self.metric if metric is None else metric
+        return self.evaluate_metrics(name, points, (metric,), progress)[0]
+
+    def evaluate_metrics(self, name: str, points: np.ndarray, metrics: Sequence,
+                         progress: Optional[Callable[[int], None]] = None) -> list:
+        """Raw values (G,) of each of ``metrics`` for ``name``'s reproductions from points.
+
+        Every reproduction is made once and scored by all of them (the regions'
+        primary and secondary metric share one pass).
+        """
         X = self.metric_view(self.demo.positions)
         rep = self.reps[name]
         G = points.shape[0]
-        out = np.empty(G)
+        outs = [np.empty(G) for _ in metrics]
         if not self.config.fast_path:
             poi_start = self.config.point_of_interest == 'start'
             for g in range(G):
                 p = points[g]
-                r = rep.reproduce_direct(initial=p) if poi_start else \
-                    rep.reproduce_direct(final=p)
-                out[g] = metric.pairwise(X, self.metric_view(r))
+                r = self.metric_view(rep.reproduce_direct(initial=p) if poi_start else
+                                     rep.reproduce_direct(final=p))
+                for out, metric in zip(outs, metrics):
+                    out[g] = metric.pairwise(X, r)
                 if progress:
                     progress(1)
-            return out
+            return outs
         # Non-linear representations fall back to their own per-point loop inside
         # reproduce_batch; the metric is batched either way.
         step = int(self.config.chunk_size)
         for lo in range(0, G, step):
             chunk = points[lo:lo + step]
             batch = self.metric_view(self.reproduce_batch(name, chunk))
-            out[lo:lo + step] = metric.evaluate(X, batch)
+            for out, metric in zip(outs, metrics):
+                out[lo:lo + step] = metric.evaluate(X, batch)
             if progress:
                 progress(len(chunk))
-        return out
+        return outs
 
     def check_feasible(self, name: str, points: np.ndarray,
                        other: Optional[np.ndarray] = None):
@@ -551,9 +567,17 @@ class SAMLfD:
                 progress(done[0], G * R)
 
         raw = np.empty((G, R))
+        # the tie-break's metric on the same reproductions: ties are the rule for some
+        # metrics (Frechet's maximum is often the moved endpoint's offset for all)
+        secondary = np.empty((G, R)) if cfg.tie_break == 'secondary' else None
+        chosen = (self.metric,) if secondary is None else \
+            (self.metric, metrics_mod.get_metric(cfg.tie_metric))
         for j, name in enumerate(names):
             t0 = time.perf_counter()
-            raw[:, j] = self.evaluate(name, grid.points, progress=tick)
+            values = self.evaluate_metrics(name, grid.points, chosen, progress=tick)
+            raw[:, j] = values[0]
+            if secondary is not None:
+                secondary[:, j] = values[1]
             timings[f'evaluate_{name}'] = time.perf_counter() - t0
         if not np.all(np.isfinite(raw)):
             bad = np.argwhere(~np.isfinite(raw))[0]
@@ -568,24 +592,27 @@ class SAMLfD:
             for j, name in enumerate(names):
                 feasible[:, j], reasons[:, j] = self.check_feasible(name, grid.points)
             timings['feasibility'] = time.perf_counter() - t0
-        self.regions = self.regions_from_raw(grid, raw, timings, feasible, reasons)
+        self.regions = self.regions_from_raw(grid, raw, timings, feasible, reasons, secondary)
         t0 = time.perf_counter()
         self._fit_classifier()
         timings['classifier'] = time.perf_counter() - t0
         timings['total'] = sum(v for k, v in timings.items() if k != 'fit') + self.fit_time
-        LOG.info('SAMLfD regions over %d points: %s (outright: %s)%s', G,
-                 self.regions.shares(), self.regions.untied_shares(),
-                 ' [degenerate metric]' if self.regions.degenerate else '')
+        if LOG.isEnabledFor(logging.INFO):  # the shares cost as much as the labels
+            LOG.info('SAMLfD regions over %d points: %s (outright: %s)%s', G,
+                     self.regions.shares(), self.regions.untied_shares(),
+                     ' [degenerate metric]' if self.regions.degenerate else '')
         return self.regions
 
     def regions_from_raw(self, grid: Grid, raw: np.ndarray,
                          timings: Optional[Dict[str, float]] = None,
                          feasible: Optional[np.ndarray] = None,
-                         reasons: Optional[np.ndarray] = None) -> Regions:
+                         reasons: Optional[np.ndarray] = None,
+                         secondary: Optional[np.ndarray] = None) -> Regions:
         """Label a grid from raw metric values (G, R) evaluated here or elsewhere.
 
         Normalisation, degenerate detection, best with ties broken by the configured
-        rule (the secondary metric is evaluated at tied points), the 10 % rule,
+        rule (the secondary metric's values (G, R) as given in ``secondary``, else
+        evaluated at the tied points), the 10 % rule,
         robust thresholding and delta: the one labelling every caller uses. With
         ``feasible`` (G, R) bool (and ``reasons``), the choice is among the feasible
         reproductions and points with none are INFEASIBLE (module docstring, step 9).
@@ -604,11 +631,13 @@ class SAMLfD:
                 raise InvalidInputError(f'reasons must be ({G}, {R}), got {reasons.shape}')
         elif reasons is not None:
             raise InvalidInputError('reasons given without feasible')
+        if secondary is not None:
+            secondary = as_float_array('secondary', secondary, shape=(G, R))
         timings = {} if timings is None else timings
         t0 = time.perf_counter()
         similarity, raw_range = normalise(raw, self.metric.dissimilarity)
         degenerate = is_degenerate(raw, cfg.tie_rtol, self.degenerate_atol)
-        best, tied = self._best(grid.points, raw, similarity, feasible)
+        best, tied = self._best(grid.points, raw, similarity, feasible, secondary)
         usable = similarity if feasible is None else np.where(feasible, similarity, -np.inf)
         inconclusive = inconclusive_mask(usable, cfg.inconclusive_fraction)
         if feasible is not None:
@@ -640,11 +669,12 @@ class SAMLfD:
             return f'the better {cfg.tie_metric}, then priority {order}'
         return f'priority {order}'
 
-    def _best(self, points, raw, similarity, candidates=None):
+    def _best(self, points, raw, similarity, candidates=None, secondary=None):
         """Best index (G,) and tie mask (G, R), with ties broken by the configured rule.
 
         ``candidates`` (G, R) bool restricts the choice (feasibility); a row without
-        any gets R + 1 (INFEASIBLE) and no ties.
+        any gets R + 1 (INFEASIBLE) and no ties. ``secondary`` (G, R): the tie
+        metric's values, if already evaluated (else evaluated here at the ties).
         """
         cfg = self.config
         names = cfg.representations
@@ -665,13 +695,17 @@ class SAMLfD:
         best = masked_rank.argmin(axis=1)
         multi = np.nonzero(tied.sum(axis=1) > 1)[0]
         if cfg.tie_break == 'secondary' and len(multi):
-            secondary = metrics_mod.get_metric(cfg.tie_metric)
-            sec = np.full((len(multi), len(names)), np.nan)
-            for j, name in enumerate(names):
-                rows = np.nonzero(tied[multi, j])[0]
-                if len(rows):
-                    sec[rows, j] = self.evaluate(name, points[multi[rows]], metric=secondary)
-            sign = 1.0 if secondary.dissimilarity else -1.0
+            tie_metric = metrics_mod.get_metric(cfg.tie_metric)
+            if secondary is not None:
+                sec = np.where(tied[multi], secondary[multi], np.nan)
+            else:
+                sec = np.full((len(multi), len(names)), np.nan)
+                for j, name in enumerate(names):
+                    rows = np.nonzero(tied[multi, j])[0]
+                    if len(rows):
+                        sec[rows, j] = self.evaluate(name, points[multi[rows]],
+                                                     metric=tie_metric)
+            sign = 1.0 if tie_metric.dissimilarity else -1.0
             score = np.where(np.isnan(sec), np.inf, sign * sec)
             top = score.min(axis=1, keepdims=True)
             still = score <= top + cfg.tie_rtol * np.abs(top)
@@ -682,10 +716,10 @@ class SAMLfD:
 
     # -- the classifier ---------------------------------------------------------------
     def _new_classifier(self):
-        clone, make_pipeline, StandardScaler, SVC = preload_classifier()
         if self._classifier_template is not None:
+            from sklearn.base import clone
             return clone(self._classifier_template)
-        return make_pipeline(StandardScaler(), SVC(**dict(self.config.classifier_params)))
+        return classifier_mod.make_classifier(self.config.classifier_params)
 
     def _fit_classifier(self):
         labels = self.regions.best
@@ -693,16 +727,7 @@ class SAMLfD:
         if len(classes) == 1:
             self.classifier = _Constant(int(classes[0]))
             return
-        # sklearn validates the built-in classifier's parameters once per process; later
-        # fits with the same ones skip it (about 1 ms, a sixth of a 100-sample computation)
-        key = None if self._classifier_template is not None else \
-            repr(sorted(self.config.classifier_params.items()))
-        skip = key is not None and key in _VALIDATED_CLASSIFIER_PARAMS
-        from sklearn import config_context
-        with config_context(skip_parameter_validation=skip, assume_finite=True):
-            self.classifier = self._new_classifier().fit(self.regions.grid.points, labels)
-        if key is not None:
-            _VALIDATED_CLASSIFIER_PARAMS.add(key)
+        self.classifier = self._new_classifier().fit(self.regions.grid.points, labels)
 
     def predict(self, points) -> np.ndarray:
         """Region labels (G,) (indices into ``regions.labels``) for points (G, n)."""
@@ -964,20 +989,13 @@ def load_result(path) -> SAMLfD:
 
 
 def preload_classifier():
-    """Import scikit-learn's classifier parts (about a second the first time); return them.
+    """Import scikit-learn's parts the classifier uses (about a second the first time).
 
     Imported on first use, not with the module, so the core and the command line start
     fast; a long-lived process (the server) calls this while it starts up.
     """
-    from sklearn.base import clone
-    from sklearn.pipeline import make_pipeline
-    from sklearn.preprocessing import StandardScaler
-    from sklearn.svm import SVC
-    return clone, make_pipeline, StandardScaler, SVC
-
-
-# classifier_params of the built-in classifier that sklearn has validated in this process
-_VALIDATED_CLASSIFIER_PARAMS = set()
+    classifier_mod.libsvm()
+    from sklearn.base import clone  # noqa: F401 - for a user's classifier
 
 
 class _Constant:

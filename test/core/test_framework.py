@@ -115,6 +115,25 @@ def test_ties_detected_and_broken_by_the_configured_rule():
     assert np.all(secondary.inconclusive[tied_rows])
 
 
+def test_the_tie_metric_from_the_shared_pass_decides_as_one_evaluated_at_the_ties():
+    """compute_regions scores the secondary metric with the primary on every reproduction.
+
+    Its labels equal those of regions_from_raw given only the raw values, which
+    evaluates the secondary metric afresh at the tied points (the path of a study or
+    a result computed elsewhere), on the Saeghe shape where 80 of 81 points tie.
+    """
+    demo = load_lasa('Saeghe', 0).resample(100, 'douglas-peucker')
+    s = SAMLfD(demo, SAMLfDConfig())
+    shared = s.compute_regions()
+    assert shared.has_ties.sum() > 60
+    afresh = s.regions_from_raw(shared.grid, shared.raw)
+    for field_name in ('best', 'tied', 'inconclusive', 'delta', 'similarity'):
+        assert np.array_equal(getattr(shared, field_name), getattr(afresh, field_name)), \
+            field_name
+    with pytest.raises(InvalidInputError, match='secondary'):
+        s.regions_from_raw(shared.grid, shared.raw, secondary=np.ones((3, 3)))
+
+
 def test_inconclusive_rule():
     """The runner-up within 10 % of the best makes a point inconclusive."""
     S = np.array([[1.0, 0.95], [1.0, 0.85], [0.5, 0.46], [0.2, 0.0]])
@@ -349,22 +368,33 @@ def test_corrupt_result_files_are_refused_with_the_file_named(saved, tmp_path):
         SAMLfD.load(tmp_path / 'nope.npz')
 
 
-def test_a_repeated_classifier_fit_equals_a_validated_one_and_bad_params_still_raise():
-    """The second fit with the same parameters (validation skipped) is the first one's.
+def test_the_built_in_classifier_is_the_scaler_and_svc_pipeline_and_bad_params_are_refused():
+    """The regions' classifier predicts what make_pipeline(StandardScaler(), SVC()) does.
 
-    Bad classifier parameters are still refused by sklearn, naming the parameter, also
-    after a run with good ones.
+    Bad parameters are refused when the configuration is made, naming the parameter;
+    parameters the direct fit does not take go to scikit-learn's pipeline, which
+    validates them at fit.
     """
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
     from sklearn.utils._param_validation import InvalidParameterError
+    params = {'C': 37.0, 'kernel': 'rbf', 'gamma': 'scale'}
     config = SAMLfDConfig(representations=('lte', 'ja'), metric='sse', points_per_dim=7,
-                          classifier_params={'C': 37.0, 'kernel': 'rbf', 'gamma': 'scale'})
-    first, second = SAMLfD(curve(), config), SAMLfD(curve(), config)
-    first.compute_regions()
-    second.compute_regions()
-    assert len(np.unique(first.regions.best)) > 1  # a real SVC, not the constant stand-in
-    svc_a, svc_b = first.classifier[-1], second.classifier[-1]
-    assert np.array_equal(svc_a.dual_coef_, svc_b.dual_coef_)
-    assert np.array_equal(svc_a.support_vectors_, svc_b.support_vectors_)
-    bad = replace(config, classifier_params={'C': -1.0, 'kernel': 'rbf', 'gamma': 'scale'})
-    with pytest.raises(InvalidParameterError, match="'C'"):
-        SAMLfD(curve(), bad).compute_regions()
+                          classifier_params=params)
+    s = SAMLfD(curve(), config)
+    r = s.compute_regions()
+    assert len(np.unique(r.best)) > 1  # a real SVC, not the constant stand-in
+    oracle = make_pipeline(StandardScaler(), SVC(**params)).fit(r.grid.points, r.best)
+    rng = np.random.default_rng(1)
+    queries = r.grid.center + (rng.random((400, 2)) - 0.5) * 3 * r.grid.half_width
+    assert np.array_equal(s.predict(queries), oracle.predict(queries))
+    with pytest.raises(InvalidInputError, match="'C'"):
+        replace(config, classifier_params={'C': -1.0, 'kernel': 'rbf', 'gamma': 'scale'})
+    other = replace(config, classifier_params={'C': 5.0, 'class_weight': 'balanced'})
+    s = SAMLfD(curve(), other)
+    s.compute_regions()
+    assert s.classifier[-1].class_weight == 'balanced'
+    with pytest.raises(InvalidParameterError, match="'class_weight'"):
+        SAMLfD(curve(), replace(config, classifier_params={'class_weight': 'heavy'})
+               ).compute_regions()
