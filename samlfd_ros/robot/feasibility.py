@@ -67,6 +67,7 @@ TOO_LONG = 'duration'
 _KERNEL_LOCK = threading.Lock()  # one compiled batch at a time (numba's thread pool)
 _CERTIFY_WINDOW = 64             # waypoints certified per vectorised step
 _RECENT_PATHS = 8                # reproductions whose distance computations certify others
+_START_MEMORY = 100_000          # start poses whose reachability a checker remembers
 
 
 @dataclass(frozen=True)
@@ -304,6 +305,8 @@ class FeasibilityChecker:
         self._seeds = kinematics.restart_configurations(robot, settings.restarts,
                                                         settings.rng_seed)
         self.collision = SelfCollision(robot)
+        # waypoint-0 pose + q_start bytes -> reachable (shared with with_q_start's checkers)
+        self._starts = {}
 
     def with_q_start(self, q_start) -> 'FeasibilityChecker':
         """Return a checker like this one starting from q_start (n,) [rad]."""
@@ -317,6 +320,7 @@ class FeasibilityChecker:
         other = object.__new__(FeasibilityChecker)
         other.__dict__.update(self.__dict__)
         other.settings = replace(self.settings, **changes)
+        other._starts = {}  # the settings decide what is reachable
         other._seeds = kinematics.restart_configurations(
             self.robot, other.settings.restarts, other.settings.rng_seed)
         return other
@@ -355,12 +359,7 @@ class FeasibilityChecker:
             return []
         s, robot = self.settings, self.robot
         R_des, p_des = self._targets(positions, quats)
-        with _KERNEL_LOCK:
-            q, ik_first, ik_code, ik_step, ik_joint, _ = _kernels.path_ik_batch(
-                R_des, p_des, np.full(G, T, dtype=np.int64), self.q_start, self._seeds,
-                self._chain, robot.limits.lower, robot.limits.upper, s.max_joint_step_rad,
-                s.position_tol_m, s.orientation_tol_rad, int(s.max_iterations), s.damping,
-                s.max_step_rad)
+        q, ik_first, ik_code, ik_step, ik_joint = self._path_ik(R_des, p_des)
         ik_first = np.where(ik_first < 0, T, ik_first)
         limit_first = self._first_outside_margin(q, ik_first)
         stop = np.minimum(ik_first, limit_first)
@@ -384,6 +383,54 @@ class FeasibilityChecker:
         return [self._result(T, int(ik_first[g]), int(ik_code[g]), float(ik_step[g]),
                              int(ik_joint[g]), int(limit_first[g]), q[g], collision[g],
                              float(durations[g])) for g in range(G)]
+
+    def _ik_kernel(self, R_des, p_des, n_points):
+        s, limits = self.settings, self.robot.limits
+        with _KERNEL_LOCK:
+            return _kernels.path_ik_batch(
+                R_des, p_des, np.full(p_des.shape[0], n_points, dtype=np.int64), self.q_start,
+                self._seeds, self._chain, limits.lower, limits.upper, s.max_joint_step_rad,
+                s.position_tol_m, s.orientation_tol_rad, int(s.max_iterations), s.damping,
+                s.max_step_rad)[:5]
+
+    def _path_ik(self, R_des, p_des):
+        """Path IK of every reproduction: q (G, T, n) and the failure of each (G,) x 4.
+
+        Waypoint 0 is solved from q_start whatever follows it, so whether it is reachable
+        depends on its pose alone: an unreachable start (every restart tried, the
+        costliest answer) is solved once per distinct pose and start configuration and
+        remembered (the regions' representations all start at the same grid points),
+        and only the other reproductions' paths are solved. Same answers as one
+        path_ik_batch over all of them.
+        """
+        G, T = p_des.shape[:2]
+        n = self.q_start.shape[0]
+        starts = self._starts
+        keys = [p_des[g, 0].tobytes() + R_des[g, 0].tobytes() + self.q_start.tobytes()
+                for g in range(G)]
+        new = {}
+        for g, key in enumerate(keys):
+            if key not in starts and key not in new:
+                new[key] = g
+        if new:
+            rows = np.fromiter(new.values(), dtype=np.int64, count=len(new))
+            _, first, code, _, _ = self._ik_kernel(
+                np.ascontiguousarray(R_des[rows, :1]), np.ascontiguousarray(p_des[rows, :1]), 1)
+            if len(starts) + len(new) > _START_MEMORY:
+                starts.clear()
+            for key, f, c in zip(new, first, code):
+                starts[key] = not (f == 0 and c == _kernels.UNREACHABLE)
+        reachable = np.array([starts.get(key, True) for key in keys], dtype=bool)
+        q = np.full((G, T, n), np.nan)
+        first = np.zeros(G, dtype=np.int64)
+        code = np.full(G, _kernels.UNREACHABLE, dtype=np.int64)
+        step = np.full(G, np.nan)
+        joint = np.full(G, -1, dtype=np.int64)
+        if np.any(reachable):
+            rows = np.nonzero(reachable)[0]
+            q[rows], first[rows], code[rows], step[rows], joint[rows] = self._ik_kernel(
+                np.ascontiguousarray(R_des[rows]), np.ascontiguousarray(p_des[rows]), T)
+        return q, first, code, step, joint
 
     def check_reference(self, trajectories, orientations=None) -> List[FeasibilityResult]:
         """Return the results checking every waypoint of every reproduction from scratch.

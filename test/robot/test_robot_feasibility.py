@@ -346,3 +346,51 @@ def test_an_unreachable_first_waypoint_names_the_start_configuration(checker):
     _, reasons = checker(np.stack([away, out]), np.tile(HOME_QUAT, (40, 1)))
     assert 'waypoint 0' in reasons[0] and 'from the start configuration' in reasons[0]
     assert 'waypoint 0' not in reasons[1] and 'from the previous waypoint' in reasons[1]
+
+
+def test_an_unreachable_start_is_solved_once_for_all_representations():
+    """The regions' representations start at the same grid points: an unreachable
+    waypoint 0 is found once and remembered, per start configuration and settings.
+
+    Answers equal check_reference's for every representation; the second and third
+    representation's calls hand the IK kernel only the reproductions with a reachable
+    start, one path each; another start configuration solves its starts afresh, and a
+    checker with other settings remembers nothing.
+    """
+    s = np.linspace(0.0, 1.0, 60)[:, None]
+    start = HOME_POS + np.array([0.35, -0.25, 0.25])  # near the edge of the reach
+    demo = start + s * np.array([-0.25, 0.1, -0.15])
+    framework = SAMLfD(demo, SAMLfDConfig(points_per_dim=3, half_width=0.3))
+    points = framework.make_grid().points
+    calls = []
+
+    def spied(checker):  # records what each call hands the kernel: (paths, waypoints)
+        kernel = type(checker)._ik_kernel.__get__(checker)
+
+        def spy(R_des, p_des, n_points):
+            calls.append((p_des.shape[0], n_points))
+            return kernel(R_des, p_des, n_points)
+
+        checker._ik_kernel = spy
+        return checker
+
+    checker = spied(FeasibilityChecker(ROBOT))
+    unreachable_starts = None
+    for name in framework.config.representations:
+        trajectories = np.asarray(framework.reproduce_batch(name, points))
+        calls.clear()
+        fast = checker.check(trajectories)
+        same(fast, checker.check_reference(trajectories))
+        at_start = [r.kind == UNREACHABLE and r.first_failing_index == 0 for r in fast]
+        if unreachable_starts is None:
+            unreachable_starts = at_start
+            assert 0 < sum(at_start) < len(at_start)
+            assert calls == [(len(points), 1), (len(points) - sum(at_start), 60)]
+        else:
+            assert at_start == unreachable_starts
+            assert calls == [(len(points) - sum(at_start), trajectories.shape[1])]
+    moved = spied(checker.with_q_start(ROBOT.home + 0.02))
+    calls.clear()
+    same(moved.check(trajectories), moved.check_reference(trajectories))
+    assert calls[0] == (len(points), 1)
+    assert checker.with_settings(restarts=3)._starts == {}
