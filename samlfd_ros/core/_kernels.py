@@ -437,10 +437,27 @@ def upsample_batch(bs, n_out):
 
 @njit(cache=True, fastmath=False)
 def _pcm_pair(c1, s1, c2, s2, max_offset, n_off, work):
-    """Minimum over offsets of the PCM sum for curve c1 (cum. length s1) against c2 (s2)."""
+    """Minimum over offsets of the PCM sum for curve c1 (cum. length s1) against c2 (s2).
+
+    The same arithmetic as the plain loop over offsets, two ways cheaper: each
+    segment's slopes are divided out once (the very operands np.interp divides),
+    and an offset's sum stops once it reaches the best so far (its terms are never
+    negative, so it cannot become the minimum). Offset 0, which wins for most
+    reproductions, and the largest go first. The minimum is the plain loop's bit
+    for bit.
+    """
     t = c1.shape[0]
+    n_p = s2.shape[0]
+    n = c1.shape[1]
+    slopes = np.empty((n_p - 1, n))
+    for j in range(n_p - 1):
+        h = s2[j + 1] - s2[j]
+        for k in range(n):
+            slopes[j, k] = (c2[j + 1, k] - c2[j, k]) / h if h != 0.0 else 0.0
     best = _INF
-    for o in range(n_off):
+    for idx in range(n_off):
+        # order: 0, the last, then 1, 2, ...
+        o = 0 if idx == 0 else (n_off - 1 if idx == 1 else idx - 1)
         if o == n_off - 1:
             off = max_offset
         else:
@@ -451,30 +468,29 @@ def _pcm_pair(c1, s1, c2, s2, max_offset, n_off, work):
         total = 0.0
         d_prev = 0.0
         j = 0
-        n_p = s2.shape[0]
         for i in range(t):
             x = work[i]
             dist2 = 0.0
             if x >= s2[n_p - 1]:
-                for k in range(c1.shape[1]):
+                for k in range(n):
                     e = c1[i, k] - c2[n_p - 1, k]
                     dist2 += e * e
             elif x < s2[0]:
-                for k in range(c1.shape[1]):
+                for k in range(n):
                     e = c1[i, k] - c2[0, k]
                     dist2 += e * e
             else:
                 while j < n_p - 2 and s2[j + 1] <= x:
                     j += 1
-                h = s2[j + 1] - s2[j]
-                for k in range(c1.shape[1]):
-                    slope = (c2[j + 1, k] - c2[j, k]) / h
-                    e = c1[i, k] - (slope * (x - s2[j]) + c2[j, k])
+                for k in range(n):
+                    e = c1[i, k] - (slopes[j, k] * (x - s2[j]) + c2[j, k])
                     dist2 += e * e
             d = np.sqrt(dist2)
             if i > 0:
                 # weighted by the cumulative length, as similaritymeasures.pcm does
                 total += 0.5 * (d_prev + d) * s1[i]
+                if total >= best:
+                    break
             d_prev = d
         if total < best:
             best = total

@@ -222,6 +222,24 @@ def test_pruned_kernels_on_deformations(name, shift):
         np.testing.assert_allclose(metrics.evaluate(name, demo, repros), want, rtol=RTOL)
 
 
+def test_pcm_finds_the_best_offset_wherever_it_lies():
+    """PCM's kernel (offset 0 and the last first, sums stopped at the best so far) keeps
+    the minimum over every offset: pieces of the demo whose best offset lies at its
+    start, inside or at its end, and a longer curve, equal similaritymeasures.pcm (2-D,
+    its domain) and, in 3-D, the per-pair numpy path."""
+    t = np.linspace(0.0, 1.0, 120)
+    wobble = 0.01 * np.sin(np.linspace(0.0, 20.0, 50))[:, None]
+    for demo in (np.column_stack([t, np.sin(6.0 * t)]),
+                 np.column_stack([t, np.sin(6.0 * t), 0.3 * t ** 2])):
+        n = demo.shape[1]
+        pieces = [demo[lo:lo + 50] + wobble for lo in (0, 20, 45, 70)]
+        longer = np.vstack([demo, demo[-1] + np.cumsum(np.full((40, n), 0.01), axis=0)])
+        for repro in pieces + [longer]:
+            want = sm.pcm(demo, repro) if n == 2 else metrics.get_metric('pcm')(demo, repro)
+            got = metrics.evaluate('pcm', demo, repro[None])[0]
+            assert got == pytest.approx(want, rel=RTOL), (n, want)
+
+
 @pytest.mark.parametrize('name', ALL)
 def test_zero_padding_does_not_change_value(name):
     """A 2-D pair embedded in 6-D with zero extra coordinates scores as in 2-D."""
