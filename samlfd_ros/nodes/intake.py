@@ -15,6 +15,18 @@ fraction of the cost. ``latest`` is the newest message, for readers that need on
 The subscription sits in a callback group no executor may run (service_queue's
 NotByTheExecutor), so nothing else takes its messages. :meth:`close` stops the thread
 (within 0.25 s) before the node is destroyed.
+
+Even so a taken message costs about 180 us of CPU at 500 Hz (measured: DDS's own
+reception about 50 us, the take 47 us, the wake-up the rest), a fifth of a core per
+stream. Two ways to pay only for what is used:
+
+- :meth:`TopicIntake.pause` / :meth:`TopicIntake.resume`: a paused intake takes nothing
+  (DDS keeps the newest ``depth`` samples, which :meth:`resume` discards before it
+  returns, so the handler sees only messages that arrived after); for a reader that
+  needs every message only at times (the recorder, while it records);
+- :class:`LatestMessage`: no thread at all; the newest sample is taken when it is
+  asked for (a reader that needs only the latest one now and then: the server's
+  start configuration).
 """
 import threading
 from typing import Callable, Optional
@@ -23,10 +35,11 @@ from rclpy.guard_condition import GuardCondition
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
+from samlfd_ros.nodes.qos import with_depth
 from samlfd_ros.nodes.service_queue import NotByTheExecutor, take_ready
 
 
-__all__ = ['TopicIntake']
+__all__ = ['LatestMessage', 'TopicIntake']
 
 
 class TopicIntake:
@@ -38,12 +51,18 @@ class TopicIntake:
     """
 
     def __init__(self, node: Node, msg_type, topic: str, qos: QoSProfile,
-                 on_message: Optional[Callable[[object], None]] = None):
+                 on_message: Optional[Callable[[object], None]] = None,
+                 paused: bool = False):
         self._node = node
         self._on_message = on_message
         self.latest = None
         self.count = 0
         self._closing = threading.Event()
+        self._active = threading.Event()    # set: taking messages
+        self._resumed = threading.Event()   # set by the thread once it has discarded
+        self._discard = False               # resume() asks the thread to discard first
+        if not paused:
+            self._active.set()
         self.subscription = node.create_subscription(
             msg_type, topic, self._never_called, qos, callback_group=NotByTheExecutor())
         self._wake = GuardCondition(None, None, context=node.context)
@@ -56,10 +75,55 @@ class TopicIntake:
     def _never_called(msg):  # pragma: no cover - no executor may run this group
         pass
 
+    def pause(self) -> None:
+        """Take nothing until :meth:`resume` (the thread sleeps; DDS keeps the newest)."""
+        self._active.clear()
+        self._trigger()
+
+    def resume(self, timeout: float = 2.0) -> bool:
+        """Take messages again, once those kept while paused are discarded; True when done.
+
+        False only when the thread did not get to it within ``timeout`` [s].
+        """
+        if self._active.is_set() or self._closing.is_set():
+            return True
+        self._resumed.clear()
+        self._discard = True
+        self._active.set()
+        self._trigger()
+        return self._resumed.wait(timeout)
+
+    @property
+    def paused(self) -> bool:
+        """True between pause() and resume()."""
+        return not self._active.is_set()
+
+    def _trigger(self) -> None:
+        try:
+            self._wake.trigger()
+        except Exception:  # noqa: BLE001 - the context may already be shut down
+            pass
+
+    def _discard_kept(self) -> None:
+        sub = self.subscription
+        with sub.handle:
+            while sub.handle.take_message(sub.msg_type, sub.raw) is not None:
+                pass
+
     def _run(self) -> None:
         sub = self.subscription
         context = self._node.context
         while not self._closing.is_set():
+            if not self._active.is_set():
+                self._active.wait(0.25)
+                continue
+            if self._discard:  # resumed: what DDS kept while paused is not for the handler
+                self._discard = False
+                try:
+                    self._discard_kept()
+                except Exception:  # noqa: BLE001 - destroyed: the next take says so
+                    pass
+                self._resumed.set()
             try:
                 taken = take_ready(context, self._wake, sub)
             except Exception as exc:  # noqa: BLE001 - shutting down, or a destroyed handle
@@ -80,9 +144,48 @@ class TopicIntake:
     def close(self, timeout: float = 2.0) -> None:
         """Stop the intake thread (call before destroying the node)."""
         self._closing.set()
-        try:
-            self._wake.trigger()
-        except Exception:  # noqa: BLE001 - the context may already be shut down
-            pass
+        self._active.set()
+        self._resumed.set()
+        self._trigger()
         if self._thread is not threading.current_thread():
             self._thread.join(timeout)
+
+
+class LatestMessage:
+    """The newest message of a topic, taken when :attr:`latest` is read: no thread.
+
+    The subscription keeps only the newest sample (the profile's reliability and
+    durability, depth 1) in a callback group no executor runs, so a message costs only
+    DDS's reception until someone looks. ``latest`` is None until a first message has
+    arrived, then the newest one (the previous answer when nothing new came); after
+    :meth:`close`, the last one taken.
+    """
+
+    def __init__(self, node: Node, msg_type, topic: str, qos: QoSProfile):
+        self.subscription = node.create_subscription(
+            msg_type, topic, TopicIntake._never_called, with_depth(qos, 1),
+            callback_group=NotByTheExecutor())
+        self._lock = threading.Lock()
+        self._latest = None
+        self._closed = False
+
+    @property
+    def latest(self):
+        sub = self.subscription
+        with self._lock:
+            if not self._closed:
+                try:
+                    with sub.handle:
+                        while True:
+                            got = sub.handle.take_message(sub.msg_type, sub.raw)
+                            if got is None:
+                                break
+                            self._latest = got[0]
+                except Exception:  # noqa: BLE001 - destroyed with its node: keep the last
+                    self._closed = True
+            return self._latest
+
+    def close(self) -> None:
+        """Take nothing more (call before destroying the node)."""
+        with self._lock:
+            self._closed = True

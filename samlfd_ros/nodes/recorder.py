@@ -277,11 +277,16 @@ class DemoRecorder(Node):
         # The streams' profile (reliable: a recording loses nothing; it matches sim_bridge
         # and ros2_control's broadcaster), deep enough for bursts while the bag catches up.
         # Each stream is taken by a thread of its own (intake.py): through the executor a
-        # 250 Hz stream cost a third of a core even while nothing was recorded.
+        # 250 Hz stream cost a third of a core even while nothing was recorded. The
+        # intakes are paused while nothing is recorded (a taken message costs ~180 us, a
+        # fifth of a core per stream at 500 Hz, which a regions compute beside needs).
         qos = with_depth(STREAM_QOS, st.queue_depth)
         self._intakes = [
-            TopicIntake(self, JointState, self._topics['joints'], qos, self._on_joint_state),
-            TopicIntake(self, PoseStamped, self._topics['tcp'], qos, self._on_tcp_pose)]
+            TopicIntake(self, JointState, self._topics['joints'], qos, self._on_joint_state,
+                        paused=True),
+            TopicIntake(self, PoseStamped, self._topics['tcp'], qos, self._on_tcp_pose,
+                        paused=True)]
+        self._control_lock = threading.Lock()  # start and stop, with the intakes' state
         # The demonstration is state: latched, so a server started later still gets it.
         self._demo_pub = self.create_publisher(Path, self._topics['demo'], STATE_QOS)
         self.create_service(Trigger, '~/start', self._on_start)
@@ -407,15 +412,34 @@ class DemoRecorder(Node):
             self.get_logger().error(f'{service}: {response.message}')
 
     def start(self) -> Tuple[bool, str]:
-        """Open a new bag and record; (False, reason) if already recording or it cannot."""
-        return self._io.call(self._open_bag)
+        """Open a new bag and record; (False, reason) if already recording or it cannot.
+
+        The intakes take messages again first, so every message taken once the bag is
+        open is recorded (what arrived while they were paused is not: it came before).
+        """
+        with self._control_lock:
+            for intake in self._intakes:
+                intake.resume()
+            try:
+                return self._io.call(self._open_bag)
+            finally:
+                self._pause_if_idle()
 
     def stop(self) -> Tuple[bool, str]:
         """Process, store and publish the demonstration; close the bag (kept in any case)."""
-        ok, message, demo_msg = self._io.call(self._finish_bag)
+        with self._control_lock:
+            try:
+                ok, message, demo_msg = self._io.call(self._finish_bag)
+            finally:
+                self._pause_if_idle()
         if demo_msg is not None:
             self._demo_pub.publish(demo_msg)
         return ok, message
+
+    def _pause_if_idle(self) -> None:
+        if not self.recording:
+            for intake in self._intakes:
+                intake.pause()
 
     def _open_bag(self) -> Tuple[bool, str]:
         """Bag thread: the work of start()."""

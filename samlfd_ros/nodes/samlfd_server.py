@@ -84,7 +84,7 @@ from samlfd_ros.nodes import bag_io
 from samlfd_ros.nodes import conversions as cv
 from samlfd_ros.nodes import interfaces
 from samlfd_ros.nodes.common import DeferredPublisher, run_node, settle_heap
-from samlfd_ros.nodes.intake import TopicIntake
+from samlfd_ros.nodes.intake import LatestMessage
 from samlfd_ros.nodes.markers import regions_marker_array
 from samlfd_ros.nodes.params import (declare_params, FROM_CONFIG, node_specs, ParamSpec,
                                      parameter_value, read_settings, settings_class,
@@ -328,7 +328,7 @@ class SamlfdServer(Node):
         st = self.settings
         self.frame_id = st.frame_id
         self._robot = _Robot(st.robot)
-        self._joints: Optional[TopicIntake] = None   # the latest joint state, for 'current'
+        self._joints: Optional[LatestMessage] = None  # the latest joint state, for 'current'
 
         self._state_lock = threading.Lock()      # guards _demo and _learned (the swap)
         self._compute_lock = threading.Lock()    # one compute at a time
@@ -354,9 +354,9 @@ class SamlfdServer(Node):
             Path, st.demo_topic, self._on_demonstration, STATE_QOS,
             callback_group=self._demo_group)
         if st.feasibility_start == 'current':
-            # taken by a thread of its own (intake.py: a fraction of an executor's cost at
-            # 250 Hz); the check reads the latest when it runs
-            self._joints = TopicIntake(self, JointState, st.joint_states_topic, STREAM_QOS)
+            # taken only when the check reads it (intake.LatestMessage: a thread taking every
+            # 250 Hz message cost a fifth of a core, a quarter of a loaded compute's share)
+            self._joints = LatestMessage(self, JointState, st.joint_states_topic, STREAM_QOS)
         # Every request is answered in order of arrival, or refused with a reason when its
         # queue is full (service_queue.py); a compute never blocks reproduce.
         self._compute_queue = ServiceQueue(

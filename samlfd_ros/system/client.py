@@ -17,10 +17,15 @@ waits look again every 0.1 s.
 Spinning: by default a background thread spins the node (a MultiThreadedExecutor),
 so callers block only on their own waits. ``spin_in_caller=True`` (a latency
 benchmark) has no thread: each wait spins a SingleThreadedExecutor itself, so an
-answer is taken the moment it arrives, with no hand-over between threads. The two
-250 Hz streams (/joint_states, /tcp_pose) are taken by intake threads in either mode
-(:class:`samlfd_ros.nodes.intake.TopicIntake`): through an executor they would cost the
-process most of a core.
+answer is taken the moment it arrives, with no hand-over between threads.
+
+The two 250 Hz streams (/joint_states, /tcp_pose) never go through an executor (most of
+a core). :meth:`tcp_pose` and :meth:`joint_positions` take the newest sample when they
+are called (:class:`samlfd_ros.nodes.intake.LatestMessage`); intake threads take every
+message (:class:`~samlfd_ros.nodes.intake.TopicIntake`) only while someone needs them:
+a tool-pose log, or a wait whose predicate reads a stream (it is woken by each sample).
+Otherwise the streams cost this process only DDS's reception, so an idle client (the
+demo waiting for its regions) leaves the cores to the nodes.
 """
 from dataclasses import dataclass
 import threading
@@ -41,7 +46,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from samlfd_ros.nodes import conversions as cv
 from samlfd_ros.nodes import interfaces as names
-from samlfd_ros.nodes.intake import TopicIntake
+from samlfd_ros.nodes.intake import LatestMessage, TopicIntake
 from samlfd_ros.nodes.common import BackgroundSpinner
 from samlfd_ros.nodes.qos import COMMAND_QOS, EVENT_QOS, STATE_QOS, STREAM_QOS
 from samlfd_ros.nodes.service_queue import SERVICE_QOS
@@ -74,20 +79,23 @@ class SystemClient:
         rclpy.init(context=self.context, domain_id=int(domain_id))
         self.node = Node(name, context=self.context)
         self._cond = threading.Condition()
-        self._joint_state: Optional[JointState] = None
-        self._tcp: Optional[PoseStamped] = None
         self._tcp_log: Optional[List[Tuple[float, np.ndarray]]] = None
+        self._stream_users = 0               # tcp logs and stream waits (under _cond)
+        self._local = threading.local()      # .read_streams: a predicate read a stream
         self._demo: Optional[Path] = None
         self._infos: List[DiagnosticStatus] = []
         self._results: List[DiagnosticStatus] = []
         group = ReentrantCallbackGroup()
-        # the two 250 Hz streams on threads of their own (intake.py): through the executor
-        # they cost this process most of a core, which the simulation and the server need
+        # the two 250 Hz streams (module docstring): the newest sample on demand, and
+        # intake threads that run only while a log or a wait needs every sample
+        self._latest_joints = LatestMessage(self.node, JointState, names.JOINT_STATES,
+                                            STREAM_QOS)
+        self._latest_tcp = LatestMessage(self.node, PoseStamped, names.TCP_POSE, STREAM_QOS)
         self._intakes = [
             TopicIntake(self.node, JointState, names.JOINT_STATES, STREAM_QOS,
-                        on_message=self._on_joints),
+                        on_message=self._on_stream, paused=True),
             TopicIntake(self.node, PoseStamped, names.TCP_POSE, STREAM_QOS,
-                        on_message=self._on_tcp)]
+                        on_message=self._on_tcp, paused=True)]
         self.node.create_subscription(Path, names.DEMONSTRATION, self._on_demo, STATE_QOS,
                                       callback_group=group)
         self.node.create_subscription(DiagnosticStatus, names.REPRODUCTION_INFO,
@@ -113,6 +121,8 @@ class SystemClient:
         """Stop spinning, destroy the node, shut the context down."""
         for intake in self._intakes:
             intake.close()
+        for latest in (self._latest_joints, self._latest_tcp):
+            latest.close()
         if self._spinner is not None:
             self._spinner.close()
         else:
@@ -132,16 +142,29 @@ class SystemClient:
             update()
             self._cond.notify_all()
 
-    def _on_joints(self, msg):
-        self._notify(lambda: setattr(self, '_joint_state', msg))
+    def _on_stream(self, msg):
+        self._notify(lambda: None)  # a stream wait looks again
 
     def _on_tcp(self, msg):
         def update():
-            self._tcp = msg
             if self._tcp_log is not None:
                 pos, _, _, stamp = cv.pose_stamped_to_arrays(msg)
                 self._tcp_log.append((stamp, pos))
         self._notify(update)
+
+    def _use_streams(self, use: bool) -> None:
+        """Count a user of every stream sample in or out; the intakes run while any is."""
+        with self._cond:
+            self._stream_users += 1 if use else -1
+            first, last = use and self._stream_users == 1, not use and self._stream_users == 0
+        for intake in self._intakes:
+            if first:
+                intake.resume()
+            elif last:
+                intake.pause()
+
+    def _reads_stream(self) -> None:
+        self._local.read_streams = True
 
     def _on_demo(self, msg):
         self._notify(lambda: setattr(self, '_demo', msg))
@@ -151,7 +174,24 @@ class SystemClient:
 
     # -- waiting ---------------------------------------------------------------------------
     def wait(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
-        """Block until predicate() holds (evaluated under the lock); TimeoutError naming it."""
+        """Block until predicate() holds (evaluated under the lock); TimeoutError naming it.
+
+        A predicate that reads a stream (tcp_pose, joint_positions) is woken by every
+        sample while it waits.
+        """
+        self._local.read_streams = False
+        with self._cond:
+            if predicate():
+                return
+        if not self._local.read_streams:
+            return self._wait(predicate, timeout, what)
+        self._use_streams(True)
+        try:
+            self._wait(predicate, timeout, what)
+        finally:
+            self._use_streams(False)
+
+    def _wait(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
         deadline = time.monotonic() + timeout
         if self._spinner is None:  # spin here until the predicate holds
             while True:
@@ -200,8 +240,10 @@ class SystemClient:
 
     def wait_for_joint_states(self, timeout: float) -> None:
         """Block until /joint_states and /tcp_pose have both arrived."""
-        self.wait(lambda: self._joint_state is not None and self._tcp is not None, timeout,
-                  f'{names.JOINT_STATES} and {names.TCP_POSE}')
+        def both():
+            self._reads_stream()
+            return self._latest_joints.latest is not None and self._latest_tcp.latest is not None
+        self.wait(both, timeout, f'{names.JOINT_STATES} and {names.TCP_POSE}')
 
     def wait_for_hand_subscriber(self, timeout: float) -> None:
         """Block until something subscribes to the hand target (sim_bridge)."""
@@ -296,26 +338,40 @@ class SystemClient:
 
     # -- state -----------------------------------------------------------------------------
     def tcp_pose(self) -> Tuple[np.ndarray, np.ndarray]:
-        """Return the latest tool0 pose: position (3,) [m], quaternion (4,) x, y, z, w."""
-        with self._cond:
-            pos, quat, _, _ = cv.pose_stamped_to_arrays(self._tcp)
+        """Return the latest tool0 pose: position (3,) [m], quaternion (4,) x, y, z, w.
+
+        Raises SystemCallError before the first pose (wait_for_joint_states waits for it).
+        """
+        self._reads_stream()
+        msg = self._latest_tcp.latest
+        if msg is None:
+            raise SystemCallError(f'no {names.TCP_POSE} received yet')
+        pos, quat, _, _ = cv.pose_stamped_to_arrays(msg)
         return pos, quat
 
     def joint_positions(self) -> Tuple[List[str], np.ndarray]:
-        """Return the latest joint names and positions [rad]."""
-        with self._cond:
-            msg = self._joint_state
+        """Return the latest joint names and positions [rad] (SystemCallError before one)."""
+        self._reads_stream()
+        msg = self._latest_joints.latest
+        if msg is None:
+            raise SystemCallError(f'no {names.JOINT_STATES} received yet')
         return list(msg.name), np.asarray(msg.position, float)
 
     def start_tcp_log(self) -> None:
-        """Start recording /tcp_pose samples."""
+        """Start recording /tcp_pose samples (every one that arrives from now on)."""
         with self._cond:
+            if self._tcp_log is not None:
+                return
             self._tcp_log = []
+        self._use_streams(True)
 
     def stop_tcp_log(self) -> np.ndarray:
         """Stop recording; return the samples (N, 4): stamp [s], x, y, z [m]."""
         with self._cond:
-            log, self._tcp_log = self._tcp_log or [], None
+            log, self._tcp_log = self._tcp_log, None
+        if log is None:
+            return np.zeros((0, 4))
+        self._use_streams(False)
         if not log:
             return np.zeros((0, 4))
         return np.array([[t, *p] for t, p in log])
