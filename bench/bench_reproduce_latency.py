@@ -34,6 +34,7 @@ from samlfd_ros.nodes import conversions as cv
 from samlfd_ros.nodes import interfaces as names
 from samlfd_ros.nodes.qos import STATE_QOS
 from samlfd_ros.system import NodeProcesses, private_domain_id, SystemClient
+from samlfd_ros.system.processes import interrupt_on_sigterm
 
 TARGET_P99_MS = 20.0
 
@@ -93,6 +94,7 @@ def burst(domain, n_clients, n_each, center, half_width, qos):
 
 
 def main(argv=None):
+    interrupt_on_sigterm()  # a SIGTERM stops the nodes as Ctrl-C does
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--calls', type=int, default=500)
     parser.add_argument('--metric', default='frechet')

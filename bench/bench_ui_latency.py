@@ -29,6 +29,7 @@ from samlfd_ros.nodes import interfaces as names
 from samlfd_ros.nodes.qos import STATE_QOS
 from samlfd_ros.nodes.ui import format_point
 from samlfd_ros.system import NodeProcesses, private_domain_id, SystemClient
+from samlfd_ros.system.processes import interrupt_on_sigterm
 from samlfd_ros.system.ui_probe import UiProbe
 
 from bench_reproduce_latency import demo_path  # the same reach as the latency bench
@@ -110,6 +111,7 @@ def screenshot(url, out):
 
 def main(argv=None) -> int:
     """Run the benchmark; print the figures; 0 when the median meets the target."""
+    interrupt_on_sigterm()  # a SIGTERM stops the nodes as Ctrl-C does
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument('--drags', type=int, default=40)
     p.add_argument('--grid', type=int, default=7)

@@ -528,6 +528,8 @@ def serve_ui(procs, client, say: Callable[[str], None] = print) -> None:
 def main(argv=None) -> int:
     """Entry point of ``samlfd-demo``."""
     from .demo_report import summary_table, write_reports
+    from .system.processes import interrupt_on_sigterm
+    interrupt_on_sigterm()  # a SIGTERM stops the nodes as Ctrl-C does
     settings = settings_from_args(argv)
     with_ui = build_parser().parse_args(argv).ui
     result = Demo(settings).run(after=serve_ui if with_ui else None)

@@ -10,6 +10,14 @@ The one stop policy: SIGINT (a node shuts down cleanly and closes its bag), then
 for a process still running after ``timeout`` seconds, SIGKILL. What happened to
 each is reported (:class:`StopReport`); every node of the package exits within 2 s
 of SIGINT, so a kill means a bug, and the report says so.
+
+No node outlives the process that started it: on Linux a node started from the main
+thread gets SIGINT from the kernel when that process ends, however it ends (SIGKILL
+included: ``prctl(PR_SET_PDEATHSIG)``, set by a two-line trampoline before the console
+script is exec'ed, which keeps the pid), and :func:`interrupt_on_sigterm` makes a
+SIGTERM (``timeout``, a CI cancelling a job) end the starter as Ctrl-C does, so its
+``with NodeProcesses(...)`` stops the nodes by the one policy. (Started from another
+thread, a node is signalled when that thread ends, so there it is started plainly.)
 """
 from dataclasses import dataclass
 import os
@@ -19,6 +27,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from typing import Dict, Mapping, Optional, Sequence
 
@@ -26,11 +35,28 @@ from samlfd_ros.nodes.interfaces import NODES
 
 #: Seconds a node may take to exit after SIGINT before it is killed.
 STOP_TIMEOUT_S = 5.0
+# argv: starter pid, executable, its arguments; SIGINT when the starter ends, then exec
+_TRAMPOLINE = ('import ctypes, os, signal, sys\n'
+               'ctypes.CDLL(None).prctl(1, int(signal.SIGINT), 0, 0, 0)  # PR_SET_PDEATHSIG\n'
+               'if os.getppid() != int(sys.argv[1]):\n'
+               '    sys.exit(1)  # the starter ended before the line above\n'
+               'os.execv(sys.argv[2], sys.argv[2:])\n')
 _EXECUTABLES = {n.executable for n in NODES}
 
 
 class NodeExited(RuntimeError):
     """A node process ended while it was needed; the message has its log's tail."""
+
+
+def interrupt_on_sigterm() -> None:
+    """Make SIGTERM raise KeyboardInterrupt in the main thread, as Ctrl-C does.
+
+    For a program that starts nodes (the demo, the benchmarks): its ``with`` blocks
+    then stop them by the one policy instead of the program vanishing mid-run.
+    """
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f'signal {signum}')
+    signal.signal(signal.SIGTERM, handler)
 
 
 def private_domain_id(rng: Optional[random.Random] = None) -> int:
@@ -123,6 +149,9 @@ class NodeProcesses:
         for key, value in (params or {}).items():
             cmd += ['-p', f'{key}:={ros_value(value)}']
         cmd += list(ros_args)
+        if sys.platform.startswith('linux') and \
+                threading.current_thread() is threading.main_thread():
+            cmd = [sys.executable, '-c', _TRAMPOLINE, str(os.getpid())] + cmd
         log_path = self.log_dir / f'{name}.log'
         with open(log_path, 'w') as log:
             popen = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=self.env,
