@@ -164,7 +164,7 @@ class StandardisedSVC:
 
 
 def make_classifier(params):
-    """The built-in classifier for ``params`` (SVC keyword arguments).
+    """Return the built-in classifier for ``params`` (SVC keyword arguments).
 
     A :class:`StandardisedSVC` if every parameter is one it takes, else scikit-learn's
     ``make_pipeline(StandardScaler(), SVC(**params))`` (which validates the rest).

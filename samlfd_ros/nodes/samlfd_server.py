@@ -429,11 +429,18 @@ class SamlfdServer(Node):
         except (AttributeError, OSError):  # not Linux, or not allowed: run as is
             pass
         t0 = time.perf_counter()
-        compile_kernels.warmup()  # load the compiled kernels (cached at set-up)
-        preload_classifier()  # the first compute would otherwise import scikit-learn
-        if self.settings.feasibility:
-            self._robot.base().warm_up()  # the URDF, its collision geometry, the kernels
-        settle_heap()  # the kernels and their dispatchers live as long as the node
+        try:
+            compile_kernels.warmup()  # load the compiled kernels (cached at set-up)
+            preload_classifier()  # the first compute would otherwise import scikit-learn
+            if self.settings.feasibility:
+                self._robot.base().warm_up()  # the URDF, its collision geometry, the kernels
+            settle_heap()  # the kernels and their dispatchers live as long as the node
+        except Exception as exc:  # noqa: BLE001 - a warm-up is an optimisation
+            if self._closing.is_set():  # interrupted by the shutdown (imports, contexts)
+                return
+            self.get_logger().warning(f'warm-up failed ({exc!r}); the first compute will '
+                                      'load what it needs itself')
+            return
         self._warm_s = time.perf_counter() - t0
 
     def _learn_from_bag(self, demo_bag: str) -> None:
