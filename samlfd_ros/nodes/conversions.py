@@ -25,10 +25,11 @@ from typing import List, Mapping, Optional, Sequence, Tuple, Union
 
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 import numpy as np
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 __all__ = [
@@ -200,29 +201,47 @@ def arrays_to_path(positions, quaternions=None, stamps=None,
     quaternions = _as_array('quaternions', quaternions, (n_poses, 4))
     if stamps is not None:
         stamps = _as_array('stamps', stamps, (n_poses,))
+    if not isinstance(frame_id, str):
+        raise ValueError(f'frame_id must be a string, got {type(frame_id).__name__}')
     msg = Path()
     msg.header.frame_id = frame_id
     msg.header.stamp = _stamp_msg(stamp)
-    # Python lists and direct field writes: this runs on every ~/reproduce answer, and
-    # per-element float() calls and Time constructors double its cost.
+    # This runs on every ~/reproduce answer: the poses are assembled from Python lists
+    # into the messages' slots (_new_poses), a third of what 200 constructors cost.
     xyz, xyzw = positions.tolist(), quaternions.tolist()
-    secs = nanosecs = None
     if stamps is not None:
         secs, nanosecs = _split_ns_array('stamps', stamps)
-    poses = []
-    for i in range(n_poses):
-        ps = PoseStamped()
-        header = ps.header
-        header.frame_id = frame_id
-        if secs is not None:
-            header.stamp.sec, header.stamp.nanosec = secs[i], nanosecs[i]
-        p = ps.pose.position
-        p.x, p.y, p.z = xyz[i]
-        o = ps.pose.orientation
-        o.x, o.y, o.z, o.w = xyzw[i]
-        poses.append(ps)
-    msg.poses = poses
+    else:
+        secs = nanosecs = [0] * n_poses
+    msg.poses = _new_poses(frame_id, xyz, xyzw, secs, nanosecs)
     return msg
+
+
+def _new_poses(frame_id, xyz, xyzw, secs, nanosecs) -> List[PoseStamped]:
+    """PoseStamped messages written slot by slot: what their constructors do, checks aside.
+
+    The generated message classes keep each field in the slot ``_<field>`` and a
+    ``_check_fields`` flag (rosidl_generator_py, pinned with the ROS wheels); the values
+    here are Python floats and ints already in range, which is all the constructors and
+    setters would check. test_conversions compares the messages field by field and
+    their serialised bytes with ones built through the constructors.
+    """
+    new, out = object.__new__, []
+    for i in range(len(xyz)):
+        t = new(Time)
+        t._sec, t._nanosec, t._check_fields = secs[i], nanosecs[i], False
+        h = new(Header)
+        h._stamp, h._frame_id, h._check_fields = t, frame_id, False
+        p = new(Point)
+        (p._x, p._y, p._z), p._check_fields = xyz[i], False
+        q = new(Quaternion)
+        (q._x, q._y, q._z, q._w), q._check_fields = xyzw[i], False
+        pose = new(Pose)
+        pose._position, pose._orientation, pose._check_fields = p, q, False
+        ps = new(PoseStamped)
+        ps._header, ps._pose, ps._check_fields = h, pose, False
+        out.append(ps)
+    return out
 
 
 # --------------------------------------------------------------------------- PoseStamped

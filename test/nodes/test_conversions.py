@@ -47,6 +47,41 @@ def test_path_round_trip_exact():
     assert out.frame_id == 'base_link'
 
 
+def test_path_poses_are_the_constructors_messages_bit_for_bit():
+    """The slot-written poses equal poses built through the message constructors: field
+    by field (==), in their serialised bytes, and in how they behave afterwards (a field
+    set through its checked setter, repr, a copy)."""
+    import copy
+    from rclpy.serialization import deserialize_message, serialize_message
+    rng = np.random.default_rng(3)
+    positions = rng.normal(size=(30, 3))
+    quaternions = _random_quaternions(rng, 30)
+    for stamps in (None, 5.0 + 0.004 * np.arange(30)):
+        fast = cv.arrays_to_path(positions, quaternions, stamps, frame_id='tool_base',
+                                 stamp=1.25)
+        slow = Path()
+        slow.header.frame_id, slow.header.stamp = 'tool_base', Time(sec=1, nanosec=250_000_000)
+        for i in range(30):
+            ps = PoseStamped()
+            ps.header.frame_id = 'tool_base'
+            if stamps is not None:
+                sec = int(np.floor(stamps[i]))
+                ps.header.stamp = Time(sec=sec, nanosec=int(round((stamps[i] - sec) * 1e9)))
+            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = positions[i].tolist()
+            (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
+             ps.pose.orientation.w) = quaternions[i].tolist()
+            slow.poses.append(ps)
+        assert fast == slow
+        assert serialize_message(fast) == serialize_message(slow)
+        assert deserialize_message(serialize_message(fast), Path) == slow
+        assert repr(fast.poses[3]) == repr(slow.poses[3])
+        pose = copy.deepcopy(fast.poses[4])
+        pose.pose.position.x = 2.5
+        assert pose.pose.position.x == 2.5 and fast.poses[4] == slow.poses[4]
+    with pytest.raises(ValueError, match='frame_id must be a string'):
+        cv.arrays_to_path(positions, frame_id=7)
+
+
 def test_path_defaults_identity_and_no_stamps():
     """Without quaternions the path is identity-oriented; unstamped poses give stamps None."""
     out = cv.path_to_arrays(cv.arrays_to_path(np.zeros((4, 3))))
