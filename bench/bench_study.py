@@ -29,6 +29,7 @@ import tempfile
 import time
 
 from samlfd_ros.core import metrics, study
+from samlfd_ros.core.framework import preload_classifier
 
 TARGETS_S = {'default, 100 samples (Douglas-Peucker)': 120.0,
              'paper profile (full resolution)': 20.0}
@@ -52,6 +53,7 @@ def main():
     parser.add_argument('--quick', action='store_true', help='only the 100-sample case')
     args = parser.parse_args()
     metrics.warmup()  # numba's on-disk cache: workers then load, not compile, the kernels
+    preload_classifier()  # scikit-learn's import: a first-use cost, not a worker choice's
     cores = os.cpu_count() or 1
     cases = [('default, 100 samples (Douglas-Peucker)', study.study_settings('metric-bias'))]
     if not args.quick:

@@ -24,6 +24,7 @@ stream. Two ways to pay only for what is used:
   (DDS keeps the newest ``depth`` samples, which :meth:`resume` discards before it
   returns, so the handler sees only messages that arrived after); for a reader that
   needs every message only at times (the recorder, while it records);
+  :meth:`TopicIntake.newest` reads the newest one meanwhile (the system client);
 - :class:`LatestMessage`: no thread at all; the newest sample is taken when it is
   asked for (a reader that needs only the latest one now and then: the server's
   start configuration).
@@ -61,6 +62,7 @@ class TopicIntake:
         self._active = threading.Event()    # set: taking messages
         self._resumed = threading.Event()   # set by the thread once it has discarded
         self._discard = False               # resume() asks the thread to discard first
+        self._take_lock = threading.Lock()  # the thread's takes and newest()'s
         if not paused:
             self._active.set()
         self.subscription = node.create_subscription(
@@ -104,11 +106,34 @@ class TopicIntake:
         except Exception:  # noqa: BLE001 - the context may already be shut down
             pass
 
+    def newest(self):
+        """Return the newest message (None before the first).
+
+        While taking, the thread's ``latest``; while paused, what DDS kept is taken now
+        (not handed to ``on_message``: it arrived while nobody needed every message), so
+        a reader that looks now and then needs no second subscription.
+        """
+        if self.paused and not self._closing.is_set():
+            sub = self.subscription
+            try:
+                with self._take_lock, sub.handle:
+                    while True:
+                        got = sub.handle.take_message(sub.msg_type, sub.raw)
+                        if got is None:
+                            break
+                        self.latest = got[0]
+            except Exception:  # noqa: BLE001 - destroyed with its node: the last one
+                pass
+        return self.latest
+
     def _discard_kept(self) -> None:
         sub = self.subscription
-        with sub.handle:
-            while sub.handle.take_message(sub.msg_type, sub.raw) is not None:
-                pass
+        with self._take_lock, sub.handle:
+            while True:
+                got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                self.latest = got[0]  # not handed on, but the newest all the same
 
     def _run(self) -> None:
         sub = self.subscription
@@ -125,7 +150,7 @@ class TopicIntake:
                     pass
                 self._resumed.set()
             try:
-                taken = take_ready(context, self._wake, sub)
+                taken = take_ready(context, self._wake, sub, take_lock=self._take_lock)
             except Exception as exc:  # noqa: BLE001 - shutting down, or a destroyed handle
                 if not self._closing.is_set() and context.ok():
                     self._node.get_logger().error(f'{sub.topic_name}: intake stopped: {exc!r}')

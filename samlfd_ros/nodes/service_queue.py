@@ -20,6 +20,7 @@ callback ever runs on a destroyed handle.
 from __future__ import annotations
 
 from collections import deque
+import contextlib
 import threading
 from typing import Callable, Optional, Tuple
 
@@ -40,14 +41,17 @@ SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
 _WAIT_NS = 250_000_000  # [ns] the intake looks at the closing flag at least this often
 
 
-def take_ready(context, wake: GuardCondition, entity, wait_ns: int = _WAIT_NS) -> list:
+def take_ready(context, wake: GuardCondition, entity, wait_ns: int = _WAIT_NS,
+               take_lock: Optional[threading.Lock] = None) -> list:
     """Wait (at most wait_ns) for a subscription or a service, or wake; take all it holds.
 
     The wait set holds only ``entity`` and the guard condition ``wake`` (what the
     intake threads of :class:`ServiceQueue` and :class:`~samlfd_ros.nodes.intake.TopicIntake`
     wait on instead of an executor). Returns the messages of a subscription, or the
     (request, header) pairs of a service, in arrival order; [] after a wake or a timeout.
-    Raises what rclpy raises once the entity or the context is destroyed.
+    ``take_lock``, when given, is held while taking (not while waiting), for another
+    thread that takes from the same entity. Raises what rclpy raises once the entity or
+    the context is destroyed.
     """
     is_service = hasattr(entity, 'srv_type')
     with entity.handle, wake.handle, context.handle:
@@ -61,18 +65,23 @@ def take_ready(context, wake: GuardCondition, entity, wait_ns: int = _WAIT_NS) -
             wait_set.add_subscription(entity.handle)
         wait_set.add_guard_condition(wake.handle)
         wait_set.wait(wait_ns)
-        taken = []
-        while True:
-            if is_service:
-                request, header = entity.handle.service_take_request(entity.srv_type.Request)
-                if header is None:
-                    return taken
-                taken.append((request, header))
-            else:
-                got = entity.handle.take_message(entity.msg_type, entity.raw)
-                if got is None:
-                    return taken
-                taken.append(got[0])
+        with take_lock if take_lock is not None else contextlib.nullcontext():
+            return _take_all(entity, is_service)
+
+
+def _take_all(entity, is_service: bool) -> list:
+    taken = []
+    while True:
+        if is_service:
+            request, header = entity.handle.service_take_request(entity.srv_type.Request)
+            if header is None:
+                return taken
+            taken.append((request, header))
+        else:
+            got = entity.handle.take_message(entity.msg_type, entity.raw)
+            if got is None:
+                return taken
+            taken.append(got[0])
 
 
 class NotByTheExecutor(CallbackGroup):

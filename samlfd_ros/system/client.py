@@ -20,12 +20,12 @@ benchmark) has no thread: each wait spins a SingleThreadedExecutor itself, so an
 answer is taken the moment it arrives, with no hand-over between threads.
 
 The two 250 Hz streams (/joint_states, /tcp_pose) never go through an executor (most of
-a core). :meth:`tcp_pose` and :meth:`joint_positions` take the newest sample when they
-are called (:class:`samlfd_ros.nodes.intake.LatestMessage`); intake threads take every
-message (:class:`~samlfd_ros.nodes.intake.TopicIntake`) only while someone needs them:
-a tool-pose log, or a wait whose predicate reads a stream (it is woken by each sample).
-Otherwise the streams cost this process only DDS's reception, so an idle client (the
-demo waiting for its regions) leaves the cores to the nodes.
+a core). Their intake threads (:class:`samlfd_ros.nodes.intake.TopicIntake`) take every
+message only while someone needs them: a tool-pose log, or a wait whose predicate reads
+a stream (it is woken by each sample); otherwise they are paused, and :meth:`tcp_pose`
+and :meth:`joint_positions` take the newest sample when they are called. So the streams
+cost an idle client (the demo waiting for its regions) only DDS's reception, and the
+cores stay with the nodes.
 """
 from dataclasses import dataclass
 import threading
@@ -46,7 +46,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from samlfd_ros.nodes import conversions as cv
 from samlfd_ros.nodes import interfaces as names
-from samlfd_ros.nodes.intake import LatestMessage, TopicIntake
+from samlfd_ros.nodes.intake import TopicIntake
 from samlfd_ros.nodes.common import BackgroundSpinner
 from samlfd_ros.nodes.qos import COMMAND_QOS, EVENT_QOS, STATE_QOS, STREAM_QOS
 from samlfd_ros.nodes.service_queue import SERVICE_QOS
@@ -86,16 +86,13 @@ class SystemClient:
         self._infos: List[DiagnosticStatus] = []
         self._results: List[DiagnosticStatus] = []
         group = ReentrantCallbackGroup()
-        # the two 250 Hz streams (module docstring): the newest sample on demand, and
-        # intake threads that run only while a log or a wait needs every sample
-        self._latest_joints = LatestMessage(self.node, JointState, names.JOINT_STATES,
-                                            STREAM_QOS)
-        self._latest_tcp = LatestMessage(self.node, PoseStamped, names.TCP_POSE, STREAM_QOS)
-        self._intakes = [
-            TopicIntake(self.node, JointState, names.JOINT_STATES, STREAM_QOS,
-                        on_message=self._on_stream, paused=True),
-            TopicIntake(self.node, PoseStamped, names.TCP_POSE, STREAM_QOS,
-                        on_message=self._on_tcp, paused=True)]
+        # the two 250 Hz streams (module docstring): intake threads that take every sample
+        # only while a log or a wait needs it, the newest one on demand otherwise
+        self._joints = TopicIntake(self.node, JointState, names.JOINT_STATES, STREAM_QOS,
+                                   on_message=self._on_stream, paused=True)
+        self._tcp = TopicIntake(self.node, PoseStamped, names.TCP_POSE, STREAM_QOS,
+                                on_message=self._on_tcp, paused=True)
+        self._intakes = [self._joints, self._tcp]
         self.node.create_subscription(Path, names.DEMONSTRATION, self._on_demo, STATE_QOS,
                                       callback_group=group)
         self.node.create_subscription(DiagnosticStatus, names.REPRODUCTION_INFO,
@@ -121,8 +118,6 @@ class SystemClient:
         """Stop spinning, destroy the node, shut the context down."""
         for intake in self._intakes:
             intake.close()
-        for latest in (self._latest_joints, self._latest_tcp):
-            latest.close()
         if self._spinner is not None:
             self._spinner.close()
         else:
@@ -242,7 +237,7 @@ class SystemClient:
         """Block until /joint_states and /tcp_pose have both arrived."""
         def both():
             self._reads_stream()
-            return self._latest_joints.latest is not None and self._latest_tcp.latest is not None
+            return self._joints.newest() is not None and self._tcp.newest() is not None
         self.wait(both, timeout, f'{names.JOINT_STATES} and {names.TCP_POSE}')
 
     def wait_for_hand_subscriber(self, timeout: float) -> None:
@@ -343,7 +338,7 @@ class SystemClient:
         Raises SystemCallError before the first pose (wait_for_joint_states waits for it).
         """
         self._reads_stream()
-        msg = self._latest_tcp.latest
+        msg = self._tcp.newest()
         if msg is None:
             raise SystemCallError(f'no {names.TCP_POSE} received yet')
         pos, quat, _, _ = cv.pose_stamped_to_arrays(msg)
@@ -352,7 +347,7 @@ class SystemClient:
     def joint_positions(self) -> Tuple[List[str], np.ndarray]:
         """Return the latest joint names and positions [rad] (SystemCallError before one)."""
         self._reads_stream()
-        msg = self._latest_joints.latest
+        msg = self._joints.newest()
         if msg is None:
             raise SystemCallError(f'no {names.JOINT_STATES} received yet')
         return list(msg.name), np.asarray(msg.position, float)

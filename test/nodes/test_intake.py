@@ -122,3 +122,29 @@ def test_latest_message_takes_the_newest_when_read_and_keeps_no_thread(nodes):
         assert latest.latest.data == 7         # closed: the last one taken
     finally:
         witness.close()
+
+
+def test_a_paused_intake_reads_the_newest_on_demand_without_handing_it_on(nodes):
+    pub_node, sub_node = nodes
+    witness_seen, seen = Seen(), Seen()
+    witness = TopicIntake(sub_node, Int32, '/intake_test', STREAM_QOS, witness_seen)
+    paused = TopicIntake(sub_node, Int32, '/intake_test', STREAM_QOS, seen, paused=True)
+    pub, send = publisher(pub_node)
+    try:
+        assert paused.newest() is None
+        assert wait_for(lambda: pub.get_subscription_count() == 2)
+        value = 0
+        while not witness_seen.wait_for(lambda v: len(v) > 0, timeout=0.05):
+            send(value)
+        for value in range(300, 330):
+            send(value)
+        assert witness_seen.wait_for(lambda v: v[-1] == 329)
+        assert paused.newest().data == 329 and paused.newest().data == 329
+        assert seen.values == []                 # read, not handed on
+        assert paused.resume() is True
+        send(400)
+        assert seen.wait_for(lambda v: v == [400])
+        assert paused.newest().data == 400       # taking: the thread's latest
+    finally:
+        paused.close()
+        witness.close()
