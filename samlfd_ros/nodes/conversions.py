@@ -218,13 +218,13 @@ def arrays_to_path(positions, quaternions=None, stamps=None,
 
 
 def _new_poses(frame_id, xyz, xyzw, secs, nanosecs) -> List[PoseStamped]:
-    """PoseStamped messages written slot by slot: what their constructors do, checks aside.
+    """Return the poses as messages written slot by slot (their constructors, checks aside).
 
     The generated message classes keep each field in the slot ``_<field>`` and a
     ``_check_fields`` flag (rosidl_generator_py, pinned with the ROS wheels); the values
     here are Python floats and ints already in range, which is all the constructors and
     setters would check. test_conversions compares the messages field by field and
-    their serialised bytes with ones built through the constructors.
+    through serialisation with ones built through the constructors.
     """
     new, out = object.__new__, []
     for i in range(len(xyz)):
