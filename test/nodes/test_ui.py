@@ -331,11 +331,17 @@ def test_demo_ui_serves_the_gui_until_ctrl_c(tmp_path):
         if 'the GUI is at' in text:  # the person reads the URL, later presses Ctrl-C
             threading.Thread(target=os.kill, args=(os.getpid(), signal.SIGINT)).start()
 
-    with NodeProcesses(tmp_path / 'logs', domain) as procs, \
-            SystemClient(domain, 'ui_demo_test', alive=procs.check_alive) as client:
-        serve_ui(procs, client, say=say)
-        assert any(t.startswith('the GUI is at http://127.0.0.1:') for t in said), said
-        assert said[-1] == 'Ctrl-C: stopping the nodes'
-        report = procs.stop()
+    # Ctrl-C raises KeyboardInterrupt, as in a terminal, even where this test runner was
+    # started with SIGINT ignored (a background job of a shell without job control)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with NodeProcesses(tmp_path / 'logs', domain) as procs, \
+                SystemClient(domain, 'ui_demo_test', alive=procs.check_alive) as client:
+            serve_ui(procs, client, say=say)
+            assert any(t.startswith('the GUI is at http://127.0.0.1:') for t in said), said
+            assert said[-1] == 'Ctrl-C: stopping the nodes'
+            report = procs.stop()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert report.exit_codes == {'samlfd_ui': 0} and not report.killed, report
     assert report.seconds['samlfd_ui'] < 2.0
