@@ -114,26 +114,18 @@ class TopicIntake:
         a reader that looks now and then needs no second subscription.
         """
         if self.paused and not self._closing.is_set():
-            sub = self.subscription
             try:
-                with self._take_lock, sub.handle:
-                    while True:
-                        got = sub.handle.take_message(sub.msg_type, sub.raw)
-                        if got is None:
-                            break
-                        self.latest = got[0]
+                self._take_kept()
             except Exception:  # noqa: BLE001 - destroyed with its node: the last one
                 pass
         return self.latest
 
-    def _discard_kept(self) -> None:
-        sub = self.subscription
-        with self._take_lock, sub.handle:
-            while True:
-                got = sub.handle.take_message(sub.msg_type, sub.raw)
-                if got is None:
-                    break
-                self.latest = got[0]  # not handed on, but the newest all the same
+    def _take_kept(self) -> None:
+        """Take what DDS kept, not handing it on; the newest of it becomes ``latest``."""
+        with self._take_lock:
+            msg = _take_newest(self.subscription)
+        if msg is not None:
+            self.latest = msg
 
     def _run(self) -> None:
         sub = self.subscription
@@ -145,7 +137,7 @@ class TopicIntake:
             if self._discard:  # resumed: what DDS kept while paused is not for the handler
                 self._discard = False
                 try:
-                    self._discard_kept()
+                    self._take_kept()
                 except Exception:  # noqa: BLE001 - destroyed: the next take says so
                     pass
                 self._resumed.set()
@@ -196,21 +188,29 @@ class LatestMessage:
 
     @property
     def latest(self):
-        sub = self.subscription
         with self._lock:
             if not self._closed:
                 try:
-                    with sub.handle:
-                        while True:
-                            got = sub.handle.take_message(sub.msg_type, sub.raw)
-                            if got is None:
-                                break
-                            self._latest = got[0]
+                    msg = _take_newest(self.subscription)
                 except Exception:  # noqa: BLE001 - destroyed with its node: keep the last
                     self._closed = True
+                else:
+                    if msg is not None:
+                        self._latest = msg
             return self._latest
 
     def close(self) -> None:
         """Take nothing more (call before destroying the node)."""
         with self._lock:
             self._closed = True
+
+
+def _take_newest(sub):
+    """Take every message the subscription holds; return the newest (None when none)."""
+    newest = None
+    with sub.handle:
+        while True:
+            got = sub.handle.take_message(sub.msg_type, sub.raw)
+            if got is None:
+                return newest
+            newest = got[0]

@@ -68,6 +68,7 @@ from samlfd_ros.core.representations import available as available_representatio
 from samlfd_ros.nodes import conversions as cv
 from samlfd_ros.nodes import interfaces
 from samlfd_ros.nodes.common import run_node
+from samlfd_ros.nodes.intake import LatestMessage
 from samlfd_ros.nodes.params import (declare_params, FROM_CONFIG, node_specs, ParamSpec,
                                      read_settings, settings_class, validate_params)
 from samlfd_ros.nodes.qos import COMMAND_QOS, EVENT_QOS, STATE_QOS, STREAM_QOS
@@ -297,9 +298,11 @@ class SamlfdUi(Node):
 
         group = ReentrantCallbackGroup()
         self._group = group
-        # The joint stream at the control rate: the publisher's reliable profile (qos.py).
-        self.create_subscription(JointState, st.joint_states_topic, self._on_joints,
-                                 STREAM_QOS, callback_group=group)
+        # The joint stream at the control rate (the publisher's reliable profile, qos.py),
+        # read at the scene rate when the arm is drawn: taking all 250-500 messages a
+        # second through the executor cost this process a third of a core for nothing.
+        self._joints = LatestMessage(self, JointState, st.joint_states_topic, STREAM_QOS)
+        self._joints_msg = None                         # the last one turned into _q
         # Demonstration, regions and the last reproduction are latched state: get them late.
         self.create_subscription(Path, st.demo_topic, self._on_demo, STATE_QOS,
                                  callback_group=group)
@@ -851,7 +854,15 @@ class SamlfdUi(Node):
             with self._lock:
                 self._q, self._q_time = q, time.monotonic()
 
+    def _pull_joints(self) -> None:
+        """Take the newest joint state, if a new one came, into _q (at the scene rate)."""
+        msg = self._joints.latest
+        if msg is not None and msg is not self._joints_msg:
+            self._joints_msg = msg
+            self._on_joints(msg)
+
     def _draw_arm(self) -> None:
+        self._pull_joints()
         with self._lock:
             q = self._q
         # a standing arm's joint states still jitter: redrawing them would keep every
@@ -1003,6 +1014,7 @@ class SamlfdUi(Node):
         with self._lock:
             self._lock.notify_all()
         self._preview_thread.join(1.0)
+        self._joints.close()
         try:
             self.page.close()
         except Exception as exc:  # noqa: BLE001 - shutting down anyway

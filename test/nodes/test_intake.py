@@ -50,19 +50,29 @@ def publisher(node):
     return pub, lambda value: pub.publish(Int32(data=value))
 
 
-def test_a_paused_intake_hands_on_nothing_and_resumes_with_what_came_after(nodes):
+def send_until_taken(send, witness_seen):
+    """Send until the witness has taken one message: discovery is done."""
+    value = 0
+    while not witness_seen.wait_for(lambda v: len(v) > 0, timeout=0.05):
+        send(value)
+
+
+def witness_and_paused(nodes):
+    """A witness intake, a paused one, both matched to a publisher; their Seen and send."""
     pub_node, sub_node = nodes
     witness_seen, seen = Seen(), Seen()
     witness = TopicIntake(sub_node, Int32, '/intake_test', STREAM_QOS, witness_seen)
     paused = TopicIntake(sub_node, Int32, '/intake_test', STREAM_QOS, seen, paused=True)
     pub, send = publisher(pub_node)
+    assert wait_for(lambda: pub.get_subscription_count() == 2)  # both readers matched
+    return witness, witness_seen, paused, seen, send
+
+
+def test_a_paused_intake_hands_on_nothing_and_resumes_with_what_came_after(nodes):
+    witness, witness_seen, paused, seen, send = witness_and_paused(nodes)
     try:
         assert paused.paused and not witness.paused
-        assert wait_for(lambda: pub.get_subscription_count() == 2)  # both readers matched
-        # send until the witness has taken one (discovery done), then a numbered burst
-        value = 0
-        while not witness_seen.wait_for(lambda v: len(v) > 0, timeout=0.05):
-            send(value)
+        send_until_taken(send, witness_seen)
         for value in range(1000, 1005):
             send(value)
         assert witness_seen.wait_for(lambda v: v and v[-1] == 1004)
@@ -105,9 +115,7 @@ def test_latest_message_takes_the_newest_when_read_and_keeps_no_thread(nodes):
     witness = TopicIntake(sub_node, Int32, '/intake_test', STREAM_QOS, witness_seen)
     _, send = publisher(pub_node)
     try:
-        value = 0
-        while not witness_seen.wait_for(lambda v: len(v) > 0, timeout=0.05):
-            send(value)
+        send_until_taken(send, witness_seen)
         for value in range(100, 120):
             send(value)
         assert witness_seen.wait_for(lambda v: v[-1] == 119)
@@ -125,17 +133,10 @@ def test_latest_message_takes_the_newest_when_read_and_keeps_no_thread(nodes):
 
 
 def test_a_paused_intake_reads_the_newest_on_demand_without_handing_it_on(nodes):
-    pub_node, sub_node = nodes
-    witness_seen, seen = Seen(), Seen()
-    witness = TopicIntake(sub_node, Int32, '/intake_test', STREAM_QOS, witness_seen)
-    paused = TopicIntake(sub_node, Int32, '/intake_test', STREAM_QOS, seen, paused=True)
-    pub, send = publisher(pub_node)
+    witness, witness_seen, paused, seen, send = witness_and_paused(nodes)
     try:
         assert paused.newest() is None
-        assert wait_for(lambda: pub.get_subscription_count() == 2)
-        value = 0
-        while not witness_seen.wait_for(lambda v: len(v) > 0, timeout=0.05):
-            send(value)
+        send_until_taken(send, witness_seen)
         for value in range(300, 330):
             send(value)
         assert witness_seen.wait_for(lambda v: v[-1] == 329)
