@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
 
@@ -43,7 +44,15 @@ def test_reduced_demo_report(taught):
         assert key in report, key
     with Reader(report['bag']) as reader:
         topics = {c.topic: c.msgcount for c in reader.connections}
-    assert topics.get('/joint_states', 0) > 100 and topics.get('/tcp_pose', 0) > 100
+        stamps = {c.topic: np.array([t for _, t, _ in reader.messages(connections=[c])])
+                  for c in reader.connections if c.topic in ('/joint_states', '/tcp_pose')}
+    # Nothing lost: both streams recorded without a gap, sample for sample. (How many
+    # there are depends on how fast the loaded machine simulated the teaching, not on
+    # the recorder: 98 to 775 have been seen for the same 1.5 s of wall time.)
+    assert topics.get('/joint_states', 0) >= 20 and topics.get('/tcp_pose', 0) >= 20, topics
+    assert abs(topics['/joint_states'] - topics['/tcp_pose']) <= 2, topics
+    for topic, t in stamps.items():
+        assert np.max(np.diff(t)) <= 3 * 4e6, (topic, np.max(np.diff(t)))  # 250 Hz
     assert topics.get('/samlfd/demonstration') == 1
     assert set(report['regions']['shares']) >= {'ja', 'lte', 'dmp'}
     assert abs(sum(report['regions']['shares'].values()) - 1) < 1e-3
