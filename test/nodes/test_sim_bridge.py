@@ -438,8 +438,10 @@ def test_rate_factor_is_validated_and_settable(bridge):
     bad = node.set_parameters([Parameter('rate_factor', value=0.0)])[0]
     assert not bad.successful
     assert node.set_parameters([Parameter('rate_factor', value=0.5)])[0].successful
-    _, s0 = probe.latest()
-    t0 = time.monotonic()
+    # The simulation's own clock, read directly: a probe's latest sample can be late at
+    # the first reading and fresh at the second (one GIL with the physics thread), which
+    # made a loaded run measure 0.575
+    s0, t0 = node.sim_time(), time.monotonic()
     probe.wait_sim_time(s0 + 0.5)  # half a simulated second: its wall time is measured
-    factor = (probe.latest()[1] - s0) / (time.monotonic() - t0)
+    factor = (node.sim_time() - s0) / (time.monotonic() - t0)
     assert 0.0 < factor < 0.55, factor
