@@ -163,6 +163,11 @@ class StandardisedSVC:
         return self.classes_.take(np.asarray(codes, dtype=np.intp))
 
 
+def takes_params(params) -> bool:
+    """Whether every parameter in ``params`` is one :class:`StandardisedSVC` takes."""
+    return set(params) <= set(FAST_PARAMS)
+
+
 def make_classifier(params):
     """Return the built-in classifier for ``params`` (SVC keyword arguments).
 
@@ -170,7 +175,7 @@ def make_classifier(params):
     ``make_pipeline(StandardScaler(), SVC(**params))`` (which validates the rest).
     """
     params = dict(params)
-    if set(params) <= set(FAST_PARAMS):
+    if takes_params(params):
         return StandardisedSVC(**params)
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler

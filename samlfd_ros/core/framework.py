@@ -139,7 +139,7 @@ class SAMLfDConfig:
         check_choice('tie_break', self.tie_break, TIE_BREAKS)
         check_choice('selection', self.selection, SELECTIONS)
         check_choice('classifier', self.classifier, ('svc',))
-        if set(self.classifier_params) <= set(classifier_mod.FAST_PARAMS):
+        if classifier_mod.takes_params(self.classifier_params):
             classifier_mod.check_params(self.classifier_params)  # others: sklearn's, at fit
         prio = tuple(self.priority) or reps
         if sorted(set(prio) & set(reps)) != sorted(reps):

@@ -37,7 +37,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from samlfd_ros.nodes.qos import with_depth
-from samlfd_ros.nodes.service_queue import NotByTheExecutor, take_ready
+from samlfd_ros.nodes.service_queue import NotByTheExecutor, take_all, take_ready
 
 
 __all__ = ['LatestMessage', 'TopicIntake']
@@ -207,10 +207,6 @@ class LatestMessage:
 
 def _take_newest(sub):
     """Take every message the subscription holds; return the newest (None when none)."""
-    newest = None
     with sub.handle:
-        while True:
-            got = sub.handle.take_message(sub.msg_type, sub.raw)
-            if got is None:
-                return newest
-            newest = got[0]
+        taken = take_all(sub, is_service=False)
+    return taken[-1] if taken else None

@@ -66,10 +66,14 @@ def take_ready(context, wake: GuardCondition, entity, wait_ns: int = _WAIT_NS,
         wait_set.add_guard_condition(wake.handle)
         wait_set.wait(wait_ns)
         with take_lock if take_lock is not None else contextlib.nullcontext():
-            return _take_all(entity, is_service)
+            return take_all(entity, is_service)
 
 
-def _take_all(entity, is_service: bool) -> list:
+def take_all(entity, is_service: bool) -> list:
+    """Take every request (with its header) or message ``entity`` holds now, oldest first.
+
+    The caller holds ``entity.handle``.
+    """
     taken = []
     while True:
         if is_service:

@@ -364,9 +364,8 @@ class SystemClient:
         """Stop recording; return the samples (N, 4): stamp [s], x, y, z [m]."""
         with self._cond:
             log, self._tcp_log = self._tcp_log, None
-        if log is None:
-            return np.zeros((0, 4))
-        self._use_streams(False)
+        if log is not None:
+            self._use_streams(False)
         if not log:
             return np.zeros((0, 4))
         return np.array([[t, *p] for t, p in log])

@@ -13,7 +13,7 @@ of SIGINT, so a kill means a bug, and the report says so.
 
 No node outlives the process that started it: on Linux a node started from the main
 thread gets SIGINT from the kernel when that process ends, however it ends (SIGKILL
-included: ``prctl(PR_SET_PDEATHSIG)``, set by a two-line trampoline before the console
+included: ``prctl(PR_SET_PDEATHSIG)``, set by a five-line trampoline before the console
 script is exec'ed, which keeps the pid), and :func:`interrupt_on_sigterm` makes a
 SIGTERM (``timeout``, a CI cancelling a job) end the starter as Ctrl-C does, so its
 ``with NodeProcesses(...)`` stops the nodes by the one policy. (Started from another
