@@ -27,7 +27,8 @@ reproduction reads one consistent snapshot. Grid and metric parameters are read 
 a compute starts, so a change takes effect at the next compute_regions.
 
 Latency (bench/bench_reproduce_latency.py): the plan's copy on /samlfd/reproduction
-and the report go out from a publishing thread after the response, and the heap is
+(serialised straight from the arrays, conversions.arrays_to_path_cdr) and the report go
+out from a publishing thread after the response, and the heap is
 frozen out of the garbage collector after start-up and after each compute
 (common.settle_heap), since a full pass over it stalls a request by ~60 ms.
 
@@ -705,7 +706,11 @@ class SamlfdServer(Node):
         # time in this node until the plan is ready (the rest of a round trip is
         # executor and DDS), so a slow answer can be told apart from a slow network
         values['service_ms'] = (time.perf_counter() - started) * 1e3
-        self._after_reply.defer(lambda: plan, self._reproduction_pub)
+        # the copy on the topic is written serialised from the arrays: converting the
+        # message again would take ~1.5 ms of a core while the client takes its answer
+        self._after_reply.defer(
+            lambda: cv.arrays_to_path_cdr(positions, quats, stamps, frame_id=self.frame_id,
+                                          stamp=stamp), self._reproduction_pub)
         level = 'OK' if rep.classifier_agreed else 'WARN'
         name = f'{self.get_name()}/reproduction'
         self._after_reply.defer(

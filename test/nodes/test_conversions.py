@@ -84,6 +84,29 @@ def test_path_poses_are_the_constructors_messages_bit_for_bit():
         cv.arrays_to_path(positions, frame_id=7)
 
 
+def test_path_cdr_is_the_serialised_path():
+    """arrays_to_path_cdr gives the bytes of serialize_message(arrays_to_path(...)): the same
+    length, and deserialised the same message, over frame ids of every alignment (0-9
+    bytes, UTF-8), 0-7 poses, with and without stamps, orientations and a header stamp;
+    a publisher takes it and a subscriber gets that message (test_samlfd_server)."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    rng = np.random.default_rng(11)
+    frames = ['', 'a', 'ab', 'abc', 'base', 'base_', 'base_l', 'base_li', 'base_lin',
+              'base_link', 'wörld']
+    for k, frame in enumerate(frames):
+        for n in (0, 1, 2, 7):
+            args = dict(positions=rng.normal(size=(n, 3)), frame_id=frame)
+            if k % 2:
+                args.update(quaternions=_random_quaternions(rng, n),
+                            stamps=1.7e9 + rng.uniform(0, 5, n), stamp=2.0 + k)
+            msg = cv.arrays_to_path(**args)
+            raw = cv.arrays_to_path_cdr(**args)
+            assert len(raw) == len(serialize_message(msg)), (frame, n)
+            assert deserialize_message(raw, Path) == msg, (frame, n)
+    with pytest.raises(ValueError, match='negative'):
+        cv.arrays_to_path_cdr(np.zeros((2, 3)), stamps=[1.0, -0.5])
+
+
 def test_path_defaults_identity_and_no_stamps():
     """Without quaternions the path is identity-oriented; unstamped poses give stamps None."""
     out = cv.path_to_arrays(cv.arrays_to_path(np.zeros((4, 3))))
@@ -100,9 +123,10 @@ def test_path_defaults_identity_and_no_stamps():
     ({'positions': np.full((2, 3), np.nan)}, 'positions contains NaN'),
 ])
 def test_arrays_to_path_bad_inputs(kwargs, needle):
-    """Wrong shapes or NaN give a ValueError naming the variable."""
-    with pytest.raises(ValueError, match=needle.replace('(', r'\(').replace(')', r'\)')):
-        cv.arrays_to_path(**kwargs)
+    """Wrong shapes or NaN give a ValueError naming the variable (both builders)."""
+    for build in (cv.arrays_to_path, cv.arrays_to_path_cdr):
+        with pytest.raises(ValueError, match=needle.replace('(', r'\(').replace(')', r'\)')):
+            build(**kwargs)
 
 
 def test_path_pose_stamps_match_the_scalar_split():

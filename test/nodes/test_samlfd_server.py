@@ -184,6 +184,7 @@ def test_regions_and_reproduction_match_the_core(harness_factory):
 
     assert wait_for(lambda: h.plans and h.infos and h.regions)
     np.testing.assert_allclose(plan_positions(h.plans[-1]), got.positions, atol=0)
+    assert h.plans[-1] == plan  # the copy on the topic is the answer, stamps and all
     info = cv.diagnostic_to_dict(h.infos[-1])
     assert info['level_name'] in ('OK', 'WARN')
     assert info['values']['representation'] == reference.representation
