@@ -276,8 +276,8 @@ class _PathFields:
             quaternions = np.tile([0.0, 0.0, 0.0, 1.0], (n_poses, 1))
         quaternions = _as_array('quaternions', quaternions, (n_poses, 4))
         if stamps is not None:
-            secs, nanosecs = _split_ns_array('stamps', _as_array('stamps', stamps,
-                                                                  (n_poses,)))
+            stamps = _as_array('stamps', stamps, (n_poses,))
+            secs, nanosecs = _split_ns_array('stamps', stamps)
         else:
             secs = nanosecs = np.zeros(n_poses, dtype=np.int64)
         if not isinstance(frame_id, str):
