@@ -753,13 +753,20 @@ class SAMLfD:
         p = as_float_array('point', point, shape=(n,))
         q = None if other is None else as_float_array('other', other, shape=(n,))
         names = cfg.representations
-        trajectories, raw = {}, {}
+        # a tie is broken on the tie metric of these very reproductions (the grid's
+        # rule, _best), scored with the primary: none is made twice
+        tie_metric = (metrics_mod.get_metric(cfg.tie_metric) if cfg.tie_break == 'secondary'
+                      else None)
+        demo_view = self.metric_view(self.demo.positions)
+        trajectories, raw, second = {}, {}, []
         for name in names:
             batch = self.reproduce_batch(name, p[None, :], None if q is None else q[None, :])
             trajectories[name] = batch[0]
             # the metric's batched (compiled) kernel: the pairwise one is the slow oracle
-            raw[name] = float(self.metric.evaluate(self.metric_view(self.demo.positions),
-                                                   self.metric_view(batch))[0])
+            view = self.metric_view(batch)
+            raw[name] = float(self.metric.evaluate(demo_view, view)[0])
+            if tie_metric is not None:
+                second.append(float(tie_metric.evaluate(demo_view, view)[0]))
         lo, hi = self.regions.raw_range
         sims = {k: float(np.clip(_normalise_values(v, lo, hi, self.metric.dissimilarity), 0, 1))
                 for k, v in raw.items()}
@@ -771,7 +778,8 @@ class SAMLfD:
                 ok, why = self.check_feasible(name, p[None, :], None if q is None else q[None, :])
                 feasible[name], reasons[name] = bool(ok[0]), str(why[0])
         fmask = None if not feasible else np.array([[feasible[k] for k in names]])
-        best_idx, _ = self._best(p[None, :], rvals[None, :], svals[None, :], fmask)
+        best_idx, _ = self._best(p[None, :], rvals[None, :], svals[None, :], fmask,
+                                 secondary=np.array([second]) if second else None)
         none_feasible = int(best_idx[0]) == len(names) + 1
         if none_feasible:
             usable = svals

@@ -11,7 +11,7 @@ from samlfd_ros.core.errors import InvalidInputError, NotFittedError
 from samlfd_ros.core.framework import (
     inconclusive_mask, NONE, normalise, SAMLfD, SAMLfDConfig)
 from samlfd_ros.core.io import load_lasa
-from samlfd_ros.core.metrics import register_metric, METRICS
+from samlfd_ros.core.metrics import get_metric, register_metric, METRICS
 from samlfd_ros.core.representations import Representation
 
 
@@ -132,6 +132,48 @@ def test_the_tie_metric_from_the_shared_pass_decides_as_one_evaluated_at_the_tie
             field_name
     with pytest.raises(InvalidInputError, match='secondary'):
         s.regions_from_raw(shared.grid, shared.raw, secondary=np.ones((3, 3)))
+
+
+def test_reproduce_at_breaks_a_tie_on_the_reproductions_it_made():
+    """reproduce_at scores the tie metric on the very reproductions it answers with.
+
+    At tied points (Frechet on Saeghe ties nearly everywhere) its exact best is the
+    grid's rule applied to the tie metric of those trajectories (an oracle by hand),
+    also when the other endpoint moves too (point_of_interest 'both' reproductions
+    differ from the start-only ones the grid has); nothing is reproduced twice.
+    """
+    demo = load_lasa('Saeghe', 0).resample(100, 'douglas-peucker')
+    s = SAMLfD(demo, SAMLfDConfig(points_per_dim=5))
+    s.compute_regions()
+    tie_metric = get_metric(s.config.tie_metric)
+    assert tie_metric.dissimilarity and s.config.tie_break == 'secondary'
+    rng = np.random.default_rng(4)
+    calls = []
+    reproduce_batch = s.reproduce_batch
+    s.reproduce_batch = lambda *a, **k: calls.append(a[0]) or reproduce_batch(*a, **k)
+    checked = 0
+    for k in range(12):
+        p = demo.start + rng.uniform(-5, 5, 2)
+        q = demo.end + rng.uniform(-5, 5, 2) if k % 2 else None
+        calls.clear()
+        a = s.reproduce_at(p, q)
+        assert sorted(calls) == sorted(s.config.representations)  # each made once
+        best = max(a.similarities.values())
+        best_raw = a.raw[max(a.similarities, key=a.similarities.get)]
+        rtol = s.config.tie_rtol
+        tied = [n for n in s.config.representations if a.similarities[n] >= best
+                or abs(a.raw[n] - best_raw) <= rtol * max(abs(a.raw[n]), abs(best_raw))]
+        if len(tied) < 2:
+            continue
+        checked += 1
+        other = None if q is None else q[None, :]
+        sec = {n: tie_metric(demo.positions, reproduce_batch(n, p[None, :], other)[0])
+               for n in tied}
+        top = min(sec.values())
+        winners = [n for n in (s.config.priority or s.config.representations)
+                   if n in sec and sec[n] <= top + s.config.tie_rtol * abs(top)]
+        assert a.exact_best == winners[0], (k, sec)
+    assert checked >= 6
 
 
 def test_inconclusive_rule():
