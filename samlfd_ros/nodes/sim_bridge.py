@@ -133,6 +133,7 @@ class SimBridge(Node):
         self._steps_per_publish = max(1, int(round(
             1.0 / (params['publish_rate'] * self._sim.timestep))))
 
+        self._streams = cv.StreamWriter(self.joint_names, self._frame_id)
         self._js_pub = self.create_publisher(JointState, params['joint_states_topic'],
                                              STREAM_QOS)
         self._tcp_pub = self.create_publisher(PoseStamped, params['tcp_pose_topic'],
@@ -238,13 +239,13 @@ class SimBridge(Node):
             self.get_logger().error(f'physics thread stopped: {exc!r}')
 
     def _publish(self, state, now: float) -> None:
-        stamp = cv.to_time_msg(now)
-        self._js_pub.publish(cv.arrays_to_joint_state(
-            self.joint_names, state.q, state.dq, state.effort, stamp=stamp))
-        self._tcp_pub.publish(cv.arrays_to_pose_stamped(
-            state.tool0_pos, state.tool0_quat, frame_id=self._frame_id, stamp=stamp))
+        # serialised straight from the arrays (conversions.StreamWriter): building two
+        # messages for rclpy to convert took half of this thread's share of a core
+        streams = self._streams
+        self._js_pub.publish(streams.joint_state(now, state.q, state.dq, state.effort))
+        self._tcp_pub.publish(streams.pose_stamped(now, state.tool0_pos, state.tool0_quat))
         if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=stamp))
+            self._clock_pub.publish(Clock(clock=cv.to_time_msg(now)))
 
     # ------------------------------------------------------------------ trajectories
 

@@ -490,7 +490,7 @@ class Simulator:
         k_lin, k_rot = HAND_STIFFNESS
         d_lin, d_rot = HAND_DAMPING
         force = k_lin * (pos_hand - pos) + d_lin * (vel_hand - vel)
-        torque = k_rot * Rotation.from_matrix(rot_hand @ rot.T).as_rotvec() - d_rot * omega
+        torque = k_rot * _rotation_vector(rot_hand @ rot.T) - d_rot * omega
         data.qfrc_applied[:] = self._jacp.T @ force + self._jacr.T @ torque
 
     def _restore_servos(self) -> None:
@@ -506,7 +506,26 @@ class Simulator:
         base_pos, base_rot = self._base_pose()
         pos = base_rot.T @ (self.data.xpos[self._tool_body] - base_pos)
         rot = base_rot.T @ self.data.xmat[self._tool_body].reshape(3, 3)
-        return pos, Rotation.from_matrix(rot).as_quat()
+        return pos, _quaternion_xyzw(rot)
+
+
+# Rotation helpers for the per-step paths: MuJoCo's C functions, ~2 us where scipy's
+# Rotation takes ~100 us for one matrix (the same rotation to 1e-15; test_robot_sim).
+
+def _quaternion_xyzw(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternion (4,) x, y, z, w of the rotation matrix ``rot`` (3, 3)."""
+    wxyz = np.empty(4)
+    mujoco.mju_mat2Quat(wxyz, np.ascontiguousarray(rot, dtype=np.float64).reshape(9))
+    return wxyz[[1, 2, 3, 0]]
+
+
+def _rotation_vector(rot: np.ndarray) -> np.ndarray:
+    """Rotation vector (3,) [rad] (axis times angle, angle in [0, pi]) of ``rot`` (3, 3)."""
+    wxyz = np.empty(4)
+    mujoco.mju_mat2Quat(wxyz, np.ascontiguousarray(rot, dtype=np.float64).reshape(9))
+    out = np.empty(3)
+    mujoco.mju_quat2Vel(out, wxyz, 1.0)
+    return out
 
 
 def build_model(robot: RobotModel, timestep: float = TIMESTEP) -> mujoco.MjModel:

@@ -40,6 +40,25 @@ def test_mujoco_tool0_equals_pinocchio(name):
                 * Rotation.from_quat(quat)).magnitude() < 1e-9
 
 
+def test_rotation_helpers_equal_scipys():
+    """The per-step rotation helpers (MuJoCo's C functions) give scipy's rotation: the
+    quaternion up to its sign, unit, and the rotation vector to 1e-12, over random
+    rotations, the identity and half turns (angle pi, where the axis sign is free)."""
+    from samlfd_ros.robot.sim import _quaternion_xyzw, _rotation_vector
+    rotations = list(Rotation.random(300, random_state=2)) + [
+        Rotation.identity(), Rotation.from_rotvec([np.pi, 0, 0]),
+        Rotation.from_rotvec([0, np.pi - 1e-9, 0]), Rotation.from_rotvec([1e-9, 0, 0])]
+    for r in rotations:
+        quat = _quaternion_xyzw(r.as_matrix())
+        assert np.linalg.norm(quat) == pytest.approx(1.0, abs=1e-12)
+        assert (Rotation.from_quat(quat).inv() * r).magnitude() < 1e-12
+        vec = _rotation_vector(r.as_matrix())
+        if r.magnitude() < np.pi - 1e-6:
+            np.testing.assert_allclose(vec, r.as_rotvec(), atol=1e-12)
+        else:  # a half turn: either direction of the axis
+            assert (Rotation.from_rotvec(vec).inv() * r).magnitude() < 1e-8
+
+
 def test_scene_setup(sim):
     """500 Hz, implicitfast, gravity, a floor, six servos with the Menagerie UR5e's
     stiffness (3500 / 3000 N m/rad) and the published torque limits (150 / 28 N m), and
