@@ -423,8 +423,7 @@ class Demo:
             # guide the arm to where the teaching starts (not recorded)
             target = np.asarray(s.teach_start, float)
             self.say(f'  guiding the arm to the start of the skill, {target.tolist()}')
-            client.drive_hand(min_jerk(start_pos, target, 200), start_quat, s.hand_speed,
-                              s.rate_factor)
+            client.drive_hand(min_jerk(start_pos, target, 200), start_quat, s.hand_speed)
             client.wait(lambda: np.linalg.norm(client.tcp_pose()[0] - target) < 0.005,
                         s.timeout, 'tool0 to reach the start of the skill')
             start_pos = client.tcp_pose()[0]
@@ -434,7 +433,7 @@ class Demo:
         ok, msg = client.trigger(names.RECORD_START, s.timeout)
         if not ok:
             raise RuntimeError(f'recorder refused to start: {msg}')
-        client.drive_hand(path, start_quat, s.hand_speed, s.rate_factor)
+        client.drive_hand(path, start_quat, s.hand_speed)
         ok, msg = client.trigger(names.RECORD_STOP, s.timeout)
         client.set_freedrive(False, s.timeout)
         if not ok:

@@ -52,6 +52,7 @@ from samlfd_ros.nodes.qos import COMMAND_QOS, EVENT_QOS, STATE_QOS, STREAM_QOS
 from samlfd_ros.nodes.service_queue import SERVICE_QOS
 from samlfd_ros.system.results import ExecutionResult, RegionsSummary, ReproductionInfo
 
+_CLOCK_STALL_S = 5.0  # [s] of wall time: a simulation clock standing this long is dead
 _LOOK_AGAIN_S = 0.1  # [s] longest sleep of a wait before it checks the processes again
 _SERVICE_TYPES = {names.SET_FREEDRIVE: SetBool, names.REPRODUCE: GetPlan}
 
@@ -372,23 +373,43 @@ class SystemClient:
 
     # -- the scripted hand -----------------------------------------------------------------
     def drive_hand(self, path: np.ndarray, quat: np.ndarray, speed: float,
-                   rate_factor: float, settle: float = 0.6, hz: float = 100.0) -> None:
+                   settle: float = 0.6, hz: float = 100.0) -> None:
         """Move the hand target along ``path`` (N, 3) at ``speed`` [m/s] of sim time.
 
-        Publishes at ``hz`` of wall time (the pace of a person's hand, not a wait for
-        anything); then holds the last target while the arm settles (``settle`` [s]
-        of sim time).
+        The hand keeps the simulation's pace: where it is along the path follows the
+        clock of the arm's joint states (their stamps), so on a machine that simulates
+        slower than asked the hand slows down with the arm instead of running ahead
+        of it (the arm would then cut the path short). Publishes at ``hz`` of wall time
+        (the pace of a person's hand, not a wait for anything); then holds the last
+        target while the arm settles (``settle`` [s] of sim time). Raises TimeoutError
+        when the simulation clock stands still for ``_CLOCK_STALL_S`` of wall time.
         """
         seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
         t_path = np.concatenate([[0.0], np.cumsum(seg)]) / speed        # [s] sim time
-        t0 = time.monotonic()
         total = t_path[-1] + settle
+        t0 = last = self._sim_clock()
+        moved_at = time.monotonic()
         tick = threading.Event()
         while True:
-            t_sim = (time.monotonic() - t0) * rate_factor
+            now = self._sim_clock()
+            if now != last:
+                last, moved_at = now, time.monotonic()
+            elif time.monotonic() - moved_at > _CLOCK_STALL_S:
+                raise TimeoutError(f'the simulation clock ({names.JOINT_STATES} stamps) '
+                                   f'stood still for {_CLOCK_STALL_S:g} s while driving '
+                                   'the hand')
+            t_sim = now - t0
             pos = np.array([np.interp(t_sim, t_path, path[:, d]) for d in range(3)])
             self._hand_pub.publish(cv.arrays_to_pose_stamped(pos, quat))
             if t_sim >= total:
                 break
             self.alive()
             tick.wait(1.0 / hz)
+
+    def _sim_clock(self) -> float:
+        """The stamp [s] of the newest joint state (SystemCallError before one)."""
+        self._reads_stream()
+        msg = self._joints.newest()
+        if msg is None:
+            raise SystemCallError(f'no {names.JOINT_STATES} received yet')
+        return cv.to_seconds(msg.header.stamp)

@@ -28,7 +28,7 @@ from samlfd_ros.system import NodeProcesses, SystemClient
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
-RATE_FACTOR = 2.0  # simulated seconds per wall second: quicker, yet the hand keeps up
+RATE_FACTOR = 2.0  # simulated seconds per wall second (the hand keeps the sim's pace)
 HAND_SPEED = 0.05  # [m/s] of sim time along the taught path
 
 
@@ -61,7 +61,7 @@ def test_teach_record_learn_reproduce_execute_across_processes(tmp_path):
         assert ok, message
         s = np.linspace(0.0, 1.0, 125)
         hand = pos0 + np.column_stack([0.18 * s, 0.08 * np.sin(np.pi * s), -0.12 * s])
-        client.drive_hand(hand, quat0, HAND_SPEED, RATE_FACTOR, settle=1.0)
+        client.drive_hand(hand, quat0, HAND_SPEED, settle=1.0)
         client.wait(lambda: np.linalg.norm(client.tcp_pose()[0] - hand[-1]) < 0.01, 20.0,
                     'tool0 to follow the hand')
         ok, message = client.trigger(names.RECORD_STOP, 20.0)

@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Tests for the sim_bridge node, in-process: streams, trajectories, teaching, reset, clock."""
 import contextlib
+import os
 import threading
 import time
 
@@ -25,6 +26,7 @@ from samlfd_ros.nodes import conversions as cv
 from samlfd_ros.nodes.common import BackgroundSpinner
 from samlfd_ros.nodes.qos import COMMAND_QOS
 from samlfd_ros.nodes.sim_bridge import SimBridge
+from samlfd_ros.system import SystemClient
 
 from node_waits import future_result, Pacer, wait_for
 
@@ -410,6 +412,30 @@ def test_freedrive_hand_target_pulls_tool0(bridge):
     probe.hand_pub.publish(cv.arrays_to_pose_stamped(pos0, quat0))
     probe.wait_sim_time(stamp + 1.0)
     np.testing.assert_allclose(probe.latest()[0], q_held, atol=2e-3)
+
+
+def test_the_scripted_hand_keeps_the_simulations_pace(ctx):
+    """SystemClient.drive_hand moves along its path on the simulation's clock, not the
+    wall's: with the simulation at half speed, a path of 1 s of sim time (+0.3 s of
+    settling) takes at least 2.6 s of wall time and 1.3 s of sim time, and tool0 ends
+    near the path's end (a hand running ahead of a slow simulation cuts the path short).
+    drive_hand is not told the rate factor."""
+    with _running(ctx, rate_factor=0.5) as (_, probe), \
+            SystemClient(int(os.environ['ROS_DOMAIN_ID']), 'hand_pace') as client:
+        client.wait_for_joint_states(30.0)
+        client.wait_for_hand_subscriber(30.0)
+        pos0, quat0 = client.tcp_pose()
+        path = pos0 + np.linspace(0.0, 1.0, 50)[:, None] * np.array([0.06, 0.0, 0.0])
+        assert client.set_freedrive(True, 10.0)[0]
+        _, sim0 = probe.latest()
+        wall0 = time.monotonic()
+        client.drive_hand(path, quat0, speed=0.06, settle=0.3)
+        wall = time.monotonic() - wall0
+        _, sim1 = probe.latest()
+        assert sim1 - sim0 >= 1.3 - 0.01, sim1 - sim0
+        assert wall >= 2 * 1.3 * 0.95, wall
+        assert np.linalg.norm(client.tcp_pose()[0] - path[-1]) < 0.02
+        assert client.set_freedrive(False, 10.0)[0]
 
 
 def test_reset_returns_home_and_clock_keeps_counting(bridge):
