@@ -209,7 +209,7 @@ def arrays_to_path(positions, quaternions=None, stamps=None,
 
 def arrays_to_path_cdr(positions, quaternions=None, stamps=None,
                        frame_id: str = 'base_link', stamp: StampLike = None) -> bytes:
-    """The serialised nav_msgs/Path that :func:`arrays_to_path` builds, written from arrays.
+    """Write the serialised nav_msgs/Path that :func:`arrays_to_path` builds, from arrays.
 
     What ``rclpy.serialization.serialize_message(arrays_to_path(...))`` returns (same
     arguments, same checks), padding aside (zeros here), for ``publisher.publish(bytes)``:
@@ -427,7 +427,7 @@ class StreamWriter:
         self._ps = bytes(ps.buf)
 
     def joint_state(self, stamp: float, q, dq, effort) -> bytes:
-        """Serialised JointState: stamp [s] >= 0, q, dq, effort (n,) in the names' order."""
+        """Serialise a JointState: stamp [s] >= 0, q, dq, effort (n,) in the names' order."""
         buf = bytearray(self._js)
         struct.pack_into('<iI', buf, self._js_stamp, *_split_time('stamp', stamp))
         n = self.n_joints
@@ -436,7 +436,7 @@ class StreamWriter:
         return bytes(buf)
 
     def pose_stamped(self, stamp: float, pos, quat) -> bytes:
-        """Serialised PoseStamped: stamp [s] >= 0, pos (3,) [m], quat (4,) x, y, z, w."""
+        """Serialise a PoseStamped: stamp [s] >= 0, pos (3,) [m], quat (4,) x, y, z, w."""
         buf = bytearray(self._ps)
         struct.pack_into('<iI', buf, self._ps_stamp, *_split_time('stamp', stamp))
         pose = np.frombuffer(buf, '<f8', 7, self._ps_pose)
@@ -472,7 +472,7 @@ class _CdrLayout:
         return at
 
     def time(self) -> int:
-        """A builtin_interfaces/Time (int32 sec, uint32 nanosec), zero; its offset."""
+        """Add a builtin_interfaces/Time (int32 sec, uint32 nanosec), zero; its offset."""
         at = self._align(4)
         self.buf += bytes(8)
         return at
@@ -483,13 +483,13 @@ class _CdrLayout:
         self.buf += data
 
     def f64(self, count: int) -> int:
-        """``count`` float64 fields in a row, zero; the offset of the first."""
+        """Add ``count`` float64 fields in a row, zero; the offset of the first."""
         at = self._align(8)
         self.buf += bytes(8 * count)
         return at
 
     def doubles(self, count: int) -> int:
-        """A sequence<float64> of ``count`` zeros; the offset of its first element."""
+        """Add a sequence<float64> of ``count`` zeros; the offset of its first element."""
         self.u32(count)
         return self.f64(count)
 

@@ -513,14 +513,14 @@ class Simulator:
 # Rotation takes ~100 us for one matrix (the same rotation to 1e-15; test_robot_sim).
 
 def _quaternion_xyzw(rot: np.ndarray) -> np.ndarray:
-    """Unit quaternion (4,) x, y, z, w of the rotation matrix ``rot`` (3, 3)."""
+    """Return the unit quaternion (4,) x, y, z, w of the rotation matrix ``rot`` (3, 3)."""
     wxyz = np.empty(4)
     mujoco.mju_mat2Quat(wxyz, np.ascontiguousarray(rot, dtype=np.float64).reshape(9))
     return wxyz[[1, 2, 3, 0]]
 
 
 def _rotation_vector(rot: np.ndarray) -> np.ndarray:
-    """Rotation vector (3,) [rad] (axis times angle, angle in [0, pi]) of ``rot`` (3, 3)."""
+    """Return the rotation vector (3,) [rad] (axis x angle, angle in [0, pi]) of ``rot``."""
     wxyz = np.empty(4)
     mujoco.mju_mat2Quat(wxyz, np.ascontiguousarray(rot, dtype=np.float64).reshape(9))
     out = np.empty(3)

@@ -407,7 +407,7 @@ class SystemClient:
             tick.wait(1.0 / hz)
 
     def _sim_clock(self) -> float:
-        """The stamp [s] of the newest joint state (SystemCallError before one)."""
+        """Return the stamp [s] of the newest joint state (SystemCallError before one)."""
         self._reads_stream()
         msg = self._joints.newest()
         if msg is None:
