@@ -402,8 +402,9 @@ class StreamWriter:
     would (same checks, padding zeroed), ``pose_stamped(...)`` that of
     :func:`arrays_to_pose_stamped`, for ``publisher.publish(bytes)``. The joint names
     and the frame are fixed, so every sample has one layout, laid out once here; a
-    sample only writes its stamp and numbers into a copy. A driver publishing both at
-    250 Hz spends ~10x less of a core than building messages for rclpy to convert.
+    sample only writes its stamp and numbers into a copy, instead of building two
+    messages for rclpy to convert (sim_bridge, both at 250 Hz: 460 -> 280 us of CPU
+    per pair as its thread runs them, 24 -> 20 % of a core for the whole thread).
     test_conversions checks both against the message builders through deserialisation.
     """
 
