@@ -33,8 +33,10 @@ velocity beyond the arm's limits (at a point, implied between points or from the
 position, or a jump of the command), which the real arm would answer with a protective
 stop.
 
-Every access to the Simulator holds one lock: the physics thread and the callbacks
-(executor threads) never touch MuJoCo at the same time.
+Every access to the Simulator holds one lock: the physics thread, the command topics'
+intake threads (nodes/intake.py; the executor would spin hot on a hand target waiting for
+that lock) and the service callbacks never touch MuJoCo at the same time; commands and
+services run one at a time.
 
 Run:  sim_bridge --ros-args -p rate_factor:=4.0
 """
@@ -58,6 +60,7 @@ from trajectory_msgs.msg import JointTrajectory
 from samlfd_ros.nodes import conversions as cv
 from samlfd_ros.nodes import interfaces
 from samlfd_ros.nodes.common import run_node
+from samlfd_ros.nodes.intake import TopicIntake
 from samlfd_ros.nodes.params import (declare_params, FROM_CONFIG, node_specs, ParamSpec,
                                      read_settings, settings_class, validate_params)
 from samlfd_ros.nodes.qos import CLOCK_QOS, COMMAND_QOS, STREAM_QOS
@@ -140,18 +143,29 @@ class SimBridge(Node):
                                               STREAM_QOS)
         self._clock_pub = (self.create_publisher(Clock, interfaces.CLOCK, CLOCK_QOS)
                            if params['publish_clock'] else None)
-        # Commands and services share one group: each runs to completion before the next,
-        # so a reset cannot interleave with a trajectory being installed.
+        # Commands and services run one at a time, each to completion (self._commands),
+        # so a reset cannot interleave with a trajectory being installed. The two command
+        # topics come through intake threads, not the executor: a MultiThreadedExecutor
+        # spins hot on a message its busy group cannot take yet, and with hand targets at
+        # 100 Hz waiting on the physics lock that spinning took the physics thread's
+        # share (the simulation ran at 0.26-0.7x instead of the 2x asked while a demo
+        # was being taught and recorded).
+        self._commands = threading.Lock()
+        self._intakes = [
+            # Trajectories must all arrive (reliable); volatile, since an old one is stale.
+            TopicIntake(self, JointTrajectory, params['trajectory_topic'], COMMAND_QOS,
+                        on_message=lambda msg: self._serially(self._on_trajectory, msg)),
+            # Hand targets are commands too: reliable, so a slow subscriber drops none.
+            TopicIntake(self, PoseStamped, params['hand_target_topic'], COMMAND_QOS,
+                        on_message=lambda msg: self._serially(self._on_hand_target, msg)),
+        ]
         group = MutuallyExclusiveCallbackGroup()
-        # Trajectories must all arrive (reliable); volatile, since an old one is stale.
-        self.create_subscription(JointTrajectory, params['trajectory_topic'],
-                                 self._on_trajectory, COMMAND_QOS, callback_group=group)
-        # Hand targets are commands too: reliable, so a slow subscriber drops none.
-        self.create_subscription(PoseStamped, params['hand_target_topic'],
-                                 self._on_hand_target, COMMAND_QOS, callback_group=group)
-        self.create_service(SetBool, '~/set_freedrive', self._on_set_freedrive,
+        self.create_service(SetBool, '~/set_freedrive',
+                            lambda req, res: self._serially(self._on_set_freedrive, req, res),
                             callback_group=group)
-        self.create_service(Trigger, '~/reset', self._on_reset, callback_group=group)
+        self.create_service(Trigger, '~/reset',
+                            lambda req, res: self._serially(self._on_reset, req, res),
+                            callback_group=group)
 
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
@@ -184,8 +198,15 @@ class SimBridge(Node):
         wall = time.monotonic() - self._wall_started
         return (self.sim_time() - self._sim_started) / wall if wall > 0 else 0.0
 
+    def _serially(self, handler, *args):
+        """Run a command or service handler when no other one runs (self._commands)."""
+        with self._commands:
+            return handler(*args)
+
     def destroy_node(self):
-        """Stop the physics thread before the publishers go away; log the achieved pace."""
+        """Stop the intakes and the physics thread before the entities go away; log the pace."""
+        for intake in self._intakes:
+            intake.close()
         self._stop.set()
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
