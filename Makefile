@@ -20,8 +20,10 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	$(PY) -m pip install --quiet --upgrade pip setuptools wheel
 	$(PY) -m pip install --quiet -r requirements.txt
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
-	$(PY) -m samlfd_ros.core.compile
-	$(PY) -m samlfd_ros.robot.compile
+	@# the two kernel sets compile at once (each is one process on one core)
+	$(PY) -m samlfd_ros.core.compile & core=$$!; \
+		$(PY) -m samlfd_ros.robot.compile; robot=$$?; \
+		wait $$core && test $$robot -eq 0
 	@touch $(STAMP)
 
 # The browser test drives Debian's Chromium headless (nothing downloads a browser); the
