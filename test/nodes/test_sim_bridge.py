@@ -414,6 +414,18 @@ def test_freedrive_hand_target_pulls_tool0(bridge):
     np.testing.assert_allclose(probe.latest()[0], q_held, atol=2e-3)
 
 
+def test_no_topic_goes_through_the_executor(bridge):
+    """Every subscription of sim_bridge is taken by an intake thread, none by its
+    executor: a MultiThreadedExecutor spins hot on a hand target that waits for the
+    physics lock, and the simulation then ran at a third of its pace while a demo was
+    taught (the hand target and trajectory tests show both are still followed)."""
+    from samlfd_ros.nodes.service_queue import NotByTheExecutor
+    node, _ = bridge
+    topics = {sub.topic_name: type(sub.callback_group) for sub in node.subscriptions}
+    assert {'/teach/hand_target', TRAJ_TOPIC} <= set(topics)
+    assert all(group is NotByTheExecutor for group in topics.values()), topics
+
+
 def test_the_scripted_hand_keeps_the_simulations_pace(ctx):
     """SystemClient.drive_hand moves along its path on the simulation's clock, not the
     wall's: with the simulation at half speed, a path of 1 s of sim time (+0.3 s of
