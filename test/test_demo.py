@@ -48,11 +48,18 @@ def test_reduced_demo_report(taught):
                   for c in reader.connections if c.topic in ('/joint_states', '/tcp_pose')}
     # Nothing lost: both streams recorded without a gap, sample for sample. (How many
     # there are depends on how fast the loaded machine simulated the teaching, not on
-    # the recorder: 98 to 775 have been seen for the same 1.5 s of wall time.)
+    # the recorder: 98 to 775 have been seen for the same 1.5 s of wall time.) The sim
+    # publishes both with one stamp per step; each stream has its own intake thread, so
+    # they start and stop recording a thread wake-up apart (3 samples have been seen at
+    # 500 samples per wall second): where both record, they hold the same stamps.
     assert topics.get('/joint_states', 0) >= 20 and topics.get('/tcp_pose', 0) >= 20, topics
-    assert abs(topics['/joint_states'] - topics['/tcp_pose']) <= 2, topics
     for topic, t in stamps.items():
         assert np.max(np.diff(t)) <= 3 * 4e6, (topic, np.max(np.diff(t)))  # 250 Hz
+    js, tcp = stamps['/joint_states'], stamps['/tcp_pose']
+    lo, hi = max(js[0], tcp[0]), min(js[-1], tcp[-1])
+    both = [t[(t >= lo) & (t <= hi)] for t in (js, tcp)]
+    assert np.array_equal(both[0], both[1]), topics
+    assert len(both[0]) >= 0.9 * max(len(js), len(tcp)), topics
     assert topics.get('/samlfd/demonstration') == 1
     assert set(report['regions']['shares']) >= {'ja', 'lte', 'dmp'}
     assert abs(sum(report['regions']['shares'].values()) - 1) < 1e-3
