@@ -118,9 +118,7 @@ def _split_ns_array(name: str, seconds: np.ndarray) -> Tuple[np.ndarray, np.ndar
 
 def to_time_msg(seconds: float) -> Time:
     """builtin_interfaces/Time for a non-negative time in seconds [s]."""
-    if seconds < 0:
-        raise ValueError(f'a Time cannot be negative, got {seconds} s')
-    sec, nanosec = _split_ns('seconds', seconds)
+    sec, nanosec = _split_time('seconds', seconds)
     return Time(sec=sec, nanosec=nanosec)
 
 
@@ -223,15 +221,17 @@ def arrays_to_path_cdr(positions, quaternions=None, stamps=None,
     test_conversions checks that deserialising it gives the message arrays_to_path builds.
     """
     f = _PathFields.of(positions, quaternions, stamps, frame_id, stamp)
-    text = f.frame_id.encode('utf-8') + b'\0'
-    head = struct.pack('<iII', f.stamp.sec, f.stamp.nanosec, len(text)) + text
-    head += bytes(-len(head) % 4) + struct.pack('<I', f.positions.shape[0])
+    n = f.positions.shape[0]
+    head = _CdrLayout()
+    struct.pack_into('<iI', head.buf, head.time(), f.stamp.sec, f.stamp.nanosec)
+    head.string(f.frame_id)
+    head.u32(n)
     # the first pose starts where the header ends (4-aligned), every later one where
     # the pose before it ends (8-aligned), so all but the first have one layout
-    n = f.positions.shape[0]
-    first = _pose_records(f, text, slice(0, min(n, 1)), len(head))
+    text = f.frame_id.encode('utf-8') + b'\0'
+    first = _pose_records(f, text, slice(0, min(n, 1)), head.data_length)
     rest = _pose_records(f, text, slice(1, max(n, 1)), 0)
-    return _CDR_LE + head + first + rest
+    return bytes(head.buf) + first + rest
 
 
 def _pose_records(f: '_PathFields', text: bytes, poses: slice, offset: int) -> bytes:
@@ -463,8 +463,13 @@ class _CdrLayout:
     def __init__(self):
         self.buf = bytearray(_CDR_LE)
 
+    @property
+    def data_length(self) -> int:
+        """Bytes after the encapsulation header (what CDR aligns to)."""
+        return len(self.buf) - len(_CDR_LE)
+
     def _align(self, size: int) -> int:
-        self.buf += bytes(-(len(self.buf) - len(_CDR_LE)) % size)
+        self.buf += bytes(-self.data_length % size)
         return len(self.buf)
 
     def u32(self, value: int) -> int:

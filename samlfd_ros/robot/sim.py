@@ -512,19 +512,22 @@ class Simulator:
 # Rotation helpers for the per-step paths: MuJoCo's C functions, ~2 us where scipy's
 # Rotation takes ~100 us for one matrix (the same rotation to 1e-15; test_robot_sim).
 
-def _quaternion_xyzw(rot: np.ndarray) -> np.ndarray:
-    """Return the unit quaternion (4,) x, y, z, w of the rotation matrix ``rot`` (3, 3)."""
+def _quaternion_wxyz(rot: np.ndarray) -> np.ndarray:
+    """Return the unit quaternion (4,) w, x, y, z (MuJoCo's order) of ``rot`` (3, 3)."""
     wxyz = np.empty(4)
     mujoco.mju_mat2Quat(wxyz, np.ascontiguousarray(rot, dtype=np.float64).reshape(9))
-    return wxyz[[1, 2, 3, 0]]
+    return wxyz
+
+
+def _quaternion_xyzw(rot: np.ndarray) -> np.ndarray:
+    """Return the unit quaternion (4,) x, y, z, w of the rotation matrix ``rot`` (3, 3)."""
+    return _quaternion_wxyz(rot)[[1, 2, 3, 0]]
 
 
 def _rotation_vector(rot: np.ndarray) -> np.ndarray:
     """Return the rotation vector (3,) [rad] (axis x angle, angle in [0, pi]) of ``rot``."""
-    wxyz = np.empty(4)
-    mujoco.mju_mat2Quat(wxyz, np.ascontiguousarray(rot, dtype=np.float64).reshape(9))
     out = np.empty(3)
-    mujoco.mju_quat2Vel(out, wxyz, 1.0)
+    mujoco.mju_quat2Vel(out, _quaternion_wxyz(rot), 1.0)
     return out
 
 
