@@ -12,7 +12,7 @@ a vertical plane, tool into it) and stored as one nav_msgs/Path on
 constant pace for a drawing without times). The bag's custom_data holds what was done:
 ``samlfd.placement.*`` (source, rule, offset_m, scale, orientation, quaternion_xyzw,
 plane_axes, times, parameters). No rclpy: the Path is serialised by
-cdr.arrays_to_path_cdr and written by bags.CdrBagWriter (samlfd_ros.skills.import_skill,
+cdr.arrays_to_path_cdr and written by bags.BagFileWriter (samlfd_ros.skills.import_skill,
 which samlfd-demo --skill uses too).
 
 ``samlfd bag reindex PATH``: rebuild a bag that a crash left without index or metadata.

@@ -6,7 +6,7 @@
 ``samlfd-demo --skill``: the demonstration of a source (``samlfd_ros.core.io``) is placed
 by ``samlfd_ros.core.placement`` and stored as one latched nav_msgs/Path on
 /samlfd/demonstration, each pose stamped with its time, serialised by
-nodes.cdr.arrays_to_path_cdr and written by bags.CdrBagWriter; the placement goes into
+nodes.cdr.arrays_to_path_cdr and written by bags.BagFileWriter; the placement goes into
 the bag's custom_data.
 """
 from pathlib import Path
@@ -38,13 +38,13 @@ def import_skill(source: str, out, rule: Optional[Rule] = None,
     cdr = arrays_to_path_cdr(placement.positions, placement.quaternions, placement.times,
                              frame_id=frame_id, stamp=stamp)
     try:
-        writer = bags.CdrBagWriter(out, storage=IMPORT_STORAGE,
-                                   custom_data=placement.metadata())
+        writer = bags.BagFileWriter(out, IMPORT_STORAGE, staged=True,
+                                    custom_data=placement.metadata())
     except FileExistsError as exc:
         raise InvalidInputError(f'{exc}; choose another OUT') from None
     with writer:
         writer.add_topic(topic, 'nav_msgs/msg/Path', latched=True)
-        writer.write(topic, 'nav_msgs/msg/Path', cdr, int(round(stamp * 1e9)))
+        writer.write(topic, int(round(stamp * 1e9)), cdr)
     return placement
 
 

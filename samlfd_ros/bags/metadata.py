@@ -5,7 +5,8 @@
 A bag is a directory holding metadata.yaml (rosbag2_bagfile_information, version 9 as
 Jazzy writes it) and one storage file, <name>.mcap or <name>.db3. build_metadata() makes
 the mapping, written once by the bag writer's close() (write_metadata: temporary file,
-fsync, rename) and read by read_metadata() only.
+fsync, rename) and read by read_metadata() only. A topic's definition and type hash come
+from rosbags' Jazzy typestore (topic_info).
 """
 from __future__ import annotations
 
@@ -14,9 +15,10 @@ import os
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Tuple
 
+from rosbags.typesys import get_typestore, Stores
 import yaml
 
-from samlfd_ros.core.errors import DataFileError
+from samlfd_ros.core.errors import DataFileError, InvalidInputError
 
 #: Metadata version Jazzy's rosbag2 writes (v9: QoS profiles as a YAML list).
 BAG_VERSION = 9
@@ -27,6 +29,8 @@ STORAGES = {'mcap': '.mcap', 'sqlite3': '.db3'}
 INCOMPLETE_KEY = 'samlfd.incomplete'
 #: custom_data key set when metadata.yaml was rebuilt from the storage file.
 RECOVERED_KEY = 'samlfd.recovered'
+_TYPESTORE = None  # the Jazzy typestore, built on first use (it takes ~0.1 s)
+_ZERO = {'sec': 0, 'nsec': 0}  # rosbag2's 'unspecified' (the rmw default: infinite)
 
 
 class BagError(DataFileError):
@@ -59,6 +63,36 @@ class TopicInfo:
     qos: Tuple[Mapping, ...] = ()
     serialization_format: str = 'cdr'
     msgdef_encoding: str = 'ros2msg'
+
+
+def typestore():
+    """Return rosbags' typestore of ROS 2 Jazzy (message definitions, CDR, type hashes)."""
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+    return _TYPESTORE
+
+
+def topic_info(name: str, msgtype: Optional[str], qos: Sequence[Mapping] = ()) -> TopicInfo:
+    """Return a topic of a Jazzy message type, its definition and hash from the typestore."""
+    store = typestore()
+    if msgtype not in store.types:
+        raise InvalidInputError(f'topic {name!r}: message type {msgtype!r} is not a ROS 2 '
+                                'Jazzy type known to rosbags (expected pkg/msg/Type)')
+    msgdef, _ = store.generate_msgdef(msgtype, ros_version=2)
+    return TopicInfo(name=name, msgtype=msgtype, msgdef=msgdef,
+                     type_hash=store.hash_rihs01(msgtype), qos=tuple(dict(q) for q in qos))
+
+
+def offered_qos(latched: bool = False) -> dict:
+    """Return the offered-QoS dict (metadata version 9) of a reliable publisher.
+
+    latched: transient local, depth 1; else volatile, depth 10 (rclpy's default profile).
+    """
+    return {'history': 'keep_last', 'depth': 1 if latched else 10, 'reliability': 'reliable',
+            'durability': 'transient_local' if latched else 'volatile', 'deadline': _ZERO,
+            'lifespan': _ZERO, 'liveliness': 'system_default',
+            'liveliness_lease_duration': _ZERO, 'avoid_ros_namespace_conventions': False}
 
 
 def qos_text(qos: Sequence[Mapping]) -> str:

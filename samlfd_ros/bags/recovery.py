@@ -1,23 +1,17 @@
 # Copyright 2026 The samlfd_ros Authors
 # SPDX-License-Identifier: BSD-3-Clause
-"""After a crash: staging directories, reindex (the `ros2 bag reindex` of these bags), diagnosis.
+"""After a crash: reindex (the `ros2 bag reindex` of these bags), staging directories, diagnosis.
 
-A bag is recorded in a hidden sibling '.<name>.partial/<name>' that a StagingLock holds
-while the recording is open (flock(2) on the staging directory itself: no lock file; the
-kernel drops the lock when the process dies, SIGKILL too) and that is renamed into place
-when it closes. reindex() rebuilds a bag from its storage file (BagFileWriter.reopen, then
-close): an mcap file from its good chunks, an sqlite3 database from its last commit; the
-new metadata.yaml says in custom_data 'samlfd.recovered' when and what was dropped.
-recover_partial() does that to a staging directory no running process holds and moves
-the bag into place.
+reindex() rebuilds a bag from its storage file (BagFileWriter.reopen, then close): an
+mcap file from its good chunks, an sqlite3 database from its last commit; the new
+metadata.yaml says in custom_data 'samlfd.recovered' when and what was dropped.
+recover_partial() does that to the staging directory of a staged bag (writer.py) that no
+running process holds, and moves the bag into place.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
-import errno
-import fcntl
-import os
 from pathlib import Path
 import shutil
 import sqlite3
@@ -25,7 +19,7 @@ from typing import Dict, List, Tuple
 
 from samlfd_ros.bags.mcap_storage import scan_mcap
 from samlfd_ros.bags.metadata import BagError, RECOVERED_KEY, STORAGES
-from samlfd_ros.bags.writer import BagFileWriter
+from samlfd_ros.bags.writer import BagFileWriter, StagingLock
 
 
 @dataclass(frozen=True)
@@ -108,38 +102,6 @@ def diagnose(path) -> str:
         return f'SQLite cannot read it: {exc}'
     return ('a reader refused it, though SQLite finds it intact' if check == 'ok'
             else f'SQLite finds it damaged: {check}')
-
-
-def staging_root(path) -> Path:
-    """Return the hidden sibling '.<name>.partial' a bag at path is recorded in."""
-    path = Path(path)
-    return path.parent / f'.{path.name}.partial'
-
-
-class StagingLock:
-    """An exclusive flock(2) on a staging directory, held while a recording is open.
-
-    BagError if another process holds it: a staging directory whose lock can be taken
-    belongs to no running recorder. Nothing is written into the directory.
-    """
-
-    def __init__(self, root):
-        self.root = Path(root)
-        self._fd = os.open(self.root, os.O_RDONLY | os.O_DIRECTORY)
-        try:
-            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError as exc:
-            os.close(self._fd)
-            self._fd = None
-            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-                raise BagError(self.root, 'is being recorded by a running process') from None
-            raise
-
-    def release(self) -> None:
-        """Unlock (idempotent)."""
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
 
 
 def find_partials(directory) -> List[Path]:

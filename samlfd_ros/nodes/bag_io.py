@@ -7,7 +7,7 @@ install `ros2 bag info` and `ros2 bag play` work on them; here, where rosbag2 is
 available, bag_replay plays them.
 
 How a message gets in: rclpy serializes it to CDR (`serialize_message`), and the bytes go
-to bags.CdrBagWriter (the `mcap` library's writer, or sqlite3), which records the Jazzy
+to bags.BagFileWriter (the `mcap` library's writer, or sqlite3), which records the Jazzy
 message definition and RIHS01 type hash from the rosbags typestore (the same hash rclpy
 advertises on the graph). Out: rosbags reads
 the bytes, rclpy deserializes them into the message class named by the recorded type.
@@ -19,7 +19,7 @@ bytes. The writer therefore cuts each buffer after the last byte the CDR parser 
 rosbags typestore consumes (rounded up to DDS's 4-byte alignment), so the bags also read
 with plain rosbags (no rclpy), e.g. in the offline core, and carry no stray memory.
 
-Durability (bags.CdrBagWriter): a bag is recorded in a hidden sibling
+Durability (bags.BagFileWriter, staged): a bag is recorded in a hidden sibling
 '.<name>.partial/<name>', locked while open, and renamed into place on close, so a
 half-written bag never looks complete. What is written reaches the disk within
 bags.FLUSH_PERIOD (mcap: a chunk with a CRC; sqlite3: a commit), so a killed process
@@ -187,7 +187,7 @@ def _cdr(msg, type_name: str) -> bytes:
 
 
 class BagWriter:
-    """Write rclpy messages into a new rosbag2 bag (a directory), on bags.CdrBagWriter.
+    """Write rclpy messages into a new rosbag2 bag (a directory), on bags.BagFileWriter (staged).
 
     Use as a context manager::
 
@@ -203,7 +203,7 @@ class BagWriter:
     def __init__(self, path: PathLike, storage: str = 'mcap',
                  flush_period: Optional[float] = None):
         kwargs = {} if flush_period is None else {'flush_period': flush_period}
-        self._bag = bags.CdrBagWriter(path, storage, **kwargs)
+        self._bag = bags.BagFileWriter(path, storage, staged=True, **kwargs)
         self.path, self.storage = self._bag.path, storage
         self._types: Dict[str, type] = {}
 
@@ -250,7 +250,7 @@ class BagWriter:
             raise TypeError(f'topic {topic!r} carries {self._types[topic].__name__}, '
                             f'got {type(msg).__name__}')
         type_name = message_type_name(self._types[topic])
-        self._bag.write(topic, type_name, _cdr(msg, type_name), int(stamp_ns))
+        self._bag.write(topic, int(stamp_ns), _cdr(msg, type_name))
 
     def close(self, incomplete_reason: Optional[str] = None) -> FsPath:
         """Finish the bag (index, metadata.yaml), move it to path, and return path.

@@ -1,6 +1,6 @@
 # Copyright 2026 The samlfd_ros Authors
 # SPDX-License-Identifier: BSD-3-Clause
-"""Tests for samlfd_ros.bags.CdrBagWriter, the public writer of CDR messages (no rclpy).
+"""Tests for samlfd_ros.bags.BagFileWriter staged, writing CDR messages by type name (no rclpy).
 
 Oracles: rosbags' Reader (messages, QoS), metadata.yaml read as plain YAML.
 """
@@ -9,7 +9,7 @@ from rosbags.rosbag2 import Reader
 import yaml
 
 from samlfd_ros import bags
-from samlfd_ros.bags import CdrBagWriter
+from samlfd_ros.bags import BagFileWriter
 
 from bag_helpers import cdr, STORE, STRING, T0
 
@@ -38,11 +38,12 @@ def test_cdr_messages_and_custom_data_land_in_the_bag(tmp_path, storage):
     custom_data given and added before close() are in metadata.yaml; a latched topic is
     offered transient local; the bag appears at path only once closed."""
     path = tmp_path / 'out' / 'lasa'
-    with CdrBagWriter(path, storage, custom_data={'samlfd.source': 'test'}) as bag:
+    with BagFileWriter(path, storage, staged=True,
+                       custom_data={'samlfd.source': 'test'}) as bag:
         bag.add_topic('/samlfd/demonstration', 'nav_msgs/msg/Path', latched=True)
         for k in range(5):
-            bag.write('/tcp_pose', POSE, pose_cdr(0.1 * k), T0 + k)
-        bag.write('/chat', STRING, cdr('hi'), T0 + 9)
+            bag.write('/tcp_pose', T0 + k, pose_cdr(0.1 * k), POSE)
+        bag.write('/chat', T0 + 9, cdr('hi'), STRING)
         bag.custom_data['samlfd.frame_offset'] = '0.4 0 0.3'
         assert not path.exists() and bag.staging_path.is_dir()
         assert bag.counts == {'/samlfd/demonstration': 0, '/tcp_pose': 5, '/chat': 1}
@@ -65,16 +66,16 @@ def test_refusals_and_an_error_inside_the_block(tmp_path):
     exception inside the with block still closes the bag, marked incomplete."""
     path = tmp_path / 'bag'
     with pytest.raises(RuntimeError, match='boom'):
-        with CdrBagWriter(path) as bag:
-            bag.write('/chat', STRING, cdr('a'), T0)
+        with BagFileWriter(path, staged=True) as bag:
+            bag.write('/chat', T0, cdr('a'), STRING)
             with pytest.raises(ValueError, match='carries std_msgs/msg/String'):
-                bag.write('/chat', POSE, pose_cdr(0.0), T0 + 1)
+                bag.write('/chat', T0 + 1, pose_cdr(0.0), POSE)
             with pytest.raises(ValueError, match='not/msg/There'):
-                bag.write('/other', 'not/msg/There', b'', T0 + 2)
+                bag.write('/other', T0 + 2, b'', 'not/msg/There')
             raise RuntimeError('boom')
     assert 'boom' in custom_data(path)[bags.INCOMPLETE_KEY]
     assert bag.counts == {'/chat': 1}
     with pytest.raises(FileExistsError, match='exists already'):
-        CdrBagWriter(path)
+        BagFileWriter(path, staged=True)
     with pytest.raises(ValueError, match='zip'):
-        CdrBagWriter(tmp_path / 'other', storage='zip')
+        BagFileWriter(tmp_path / 'other', storage='zip', staged=True)
