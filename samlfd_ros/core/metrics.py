@@ -829,7 +829,8 @@ def _warm_kernels(demo: np.ndarray) -> None:
         _kernels.dp_bounds_parallel(demo, repros, use_max, out)
     for clip in (False, True):  # Douglas-Peucker resampling (demonstration.resample)
         _kernels.douglas_peucker_mask(demo, 3, clip)
-    resample_index_time(repros, 4)
+    for batch in (repros, repros[:1]):  # one curve's output array is also C-contiguous
+        resample_index_time(batch, 4)
     shift = np.ones((2, demo.shape[1]))  # linear representations' reproduce_batch
     none = np.empty((0, demo.shape[1]))
     w = np.ones(demo.shape[0])

@@ -102,7 +102,8 @@ def test_kernel_path_ik_equals_path_ik(checker):
         expected = kin.path_ik(ROBOT, positions, quats, ROBOT.home)
         R_des, p_des = checker._targets(positions[None], quats[None])
         q, first, code, _, _, _ = _kernels.path_ik_batch(
-            R_des, p_des, np.array([len(positions)]), ROBOT.home, checker._seeds,
+            # a writable start, as the checker passes it (the signature setup compiled)
+            R_des, p_des, np.array([len(positions)]), ROBOT.home.copy(), checker._seeds,
             checker._chain, ROBOT.limits.lower, ROBOT.limits.upper, 0.25, 1e-6, 1e-6, 100,
             1e-6, 0.2)
         assert first[0] == (-1 if expected.success else expected.first_failed_index)
