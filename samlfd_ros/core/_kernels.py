@@ -686,10 +686,11 @@ def affine_batch(base, w_s, d_s, w_e, d_e):
 
 @njit(cache=True, fastmath=False)
 def blend_rows(curves, j, w, out):
-    """out[g, i] = curves[g, j[i]] (1 - w[i]) + curves[g, j[i] + 1] w[i], into out (G, Q, n).
+    """out[i, g] = curves[g, j[i]] (1 - w[i]) + curves[g, j[i] + 1] w[i], into out (Q, G, n).
 
-    curves (G, T_r, n); j (Q,) int64 in 0 .. T_r - 2; w (Q,) in [0, 1]; out of any
-    memory order.  Each product rounded, then the sum, as the numpy expression.
+    curves (G, T_r, n); j (Q,) int64 in 0 .. T_r - 2; w (Q,) in [0, 1]; out C-contiguous
+    (sample-major: one signature whatever the shape).  Each product rounded, then the
+    sum, as the numpy expression.
     """
     for g in range(curves.shape[0]):
         for i in range(j.shape[0]):
@@ -697,4 +698,4 @@ def blend_rows(curves, j, w, out):
             a = 1.0 - w[i]
             b = w[i]
             for k in range(curves.shape[2]):
-                out[g, i, k] = curves[g, lo, k] * a + curves[g, lo + 1, k] * b
+                out[i, g, k] = curves[g, lo, k] * a + curves[g, lo + 1, k] * b

@@ -125,9 +125,9 @@ def resample_index_time(curve: np.ndarray, n_samples: int) -> np.ndarray:
     # a batch: the same blend compiled, into the memory order numpy's gather gives
     # (sample-major), so that every later reduction adds in the same order
     n_g, _, n = curve.shape
-    out = np.empty((n_samples, n_g, n)).transpose(1, 0, 2)
+    out = np.empty((n_samples, n_g, n))
     _kernels.blend_rows(np.ascontiguousarray(curve), j.astype(np.int64), w[:, 0], out)
-    return out
+    return out.transpose(1, 0, 2)
 
 
 def _wedge(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -829,8 +829,7 @@ def _warm_kernels(demo: np.ndarray) -> None:
         _kernels.dp_bounds_parallel(demo, repros, use_max, out)
     for clip in (False, True):  # Douglas-Peucker resampling (demonstration.resample)
         _kernels.douglas_peucker_mask(demo, 3, clip)
-    for batch in (repros, repros[:1]):  # one curve's output array is also C-contiguous
-        resample_index_time(batch, 4)
+    resample_index_time(repros, 4)
     shift = np.ones((2, demo.shape[1]))  # linear representations' reproduce_batch
     none = np.empty((0, demo.shape[1]))
     w = np.ones(demo.shape[0])
