@@ -255,9 +255,11 @@ class BagFileWriter:
         self._pending_since = None
 
     def close(self, incomplete_reason: Optional[str] = None) -> Path:
-        """Finish the storage file and metadata.yaml (a staged bag then moves to path);
-        return path. incomplete_reason, if given, is recorded in custom_data
-        (INCOMPLETE_KEY). Closing a closed bag does nothing."""
+        """Finish the storage file and metadata.yaml (a staged bag moves to path); return path.
+
+        incomplete_reason, if given, is recorded in custom_data (INCOMPLETE_KEY). Closing a
+        closed bag does nothing.
+        """
         if self._store is None:
             return self.path
         store, self._store = self._store, None
@@ -279,8 +281,10 @@ class BagFileWriter:
         return self.path
 
     def abort(self) -> None:
-        """Close the storage file as it is, without summary or metadata.yaml (a staged
-        bag stays in its staging directory, for `samlfd bag reindex`)."""
+        """Close the storage file as it is, without summary or metadata.yaml.
+
+        A staged bag stays in its staging directory, for `samlfd bag reindex`.
+        """
         store, self._store = self._store, None
         if store is not None:
             store.abort()

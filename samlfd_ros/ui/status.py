@@ -5,6 +5,14 @@
 Looked at every ``status_period`` from the ROS graph; a node that comes up is handed to
 ``came_up(name)`` (the GUI then reads its settings), which returns False to be called
 again at the next look.
+
+A node is up when the graph lists it and its ``~/get_parameters`` server is matched to a
+client of the GUI's (every pipeline node has rclpy's parameter services): matching is
+DDS's own state, which a node leaves with its participant. The graph alone is not
+enough: rmw_dds_common's graph cache can keep a node whose process has exited, for as
+long as the GUI runs (it adds a participant back for any description of its nodes,
+``ros_discovery_info``, it takes, also one taken after that participant has left), now
+and then its services too, when the node exits on a loaded machine.
 """
 from __future__ import annotations
 
@@ -12,14 +20,18 @@ import threading
 import time
 from typing import Callable, Dict, Optional
 
+from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 
 from samlfd_ros.nodes import interfaces
 from samlfd_ros.ui.page import UiPage
 
-__all__ = ['Activity', 'BRIDGE', 'EXECUTOR', 'RECORDER', 'SERVER', 'Status']
+__all__ = ['Activity', 'BRIDGE', 'EXECUTOR', 'NOT_REACHABLE', 'RECORDER', 'SERVER',
+           'Status']
 
 SERVER, BRIDGE, RECORDER, EXECUTOR = 'samlfd_server', 'sim_bridge', 'demo_recorder', 'executor'
+#: what a down node's row says while the graph lists it
+NOT_REACHABLE = 'listed in the graph, but its services are not reachable (starting, or exited)'
 
 
 class Activity:
@@ -52,6 +64,11 @@ class Status:
         self._joint_state_age = joint_state_age
         self._came_up = came_up
         self._seen_up: Dict[str, bool] = {}
+        # asked nothing: service_is_ready() says whether the node's server is matched
+        self._probes = {n.node_name: node.create_client(
+            GetParameters, interfaces.service(n.node_name, 'get_parameters'))
+            for n in interfaces.NODES if n.in_pipeline}
+        self.looks = 0  # how many looks have shown the table (the timer is running)
 
     def forget(self, name: str) -> None:
         """Treat node ``name`` as not seen, so its coming up is handled again."""
@@ -63,20 +80,23 @@ class Status:
             namespace = self._node.get_namespace()
             names = {n for n, ns in self._node.get_node_names_and_namespaces()
                      if ns == namespace}
+            matched = {name: c.service_is_ready() for name, c in self._probes.items()}
         except Exception:  # noqa: BLE001 - the context may be shutting down
             return
         rows = []
         for node in interfaces.NODES:
             if not node.in_pipeline:
                 continue
-            up = node.node_name in names
+            listed = node.node_name in names
+            up = listed and matched[node.node_name]
             was = self._seen_up.get(node.node_name, False)
             self._seen_up[node.node_name] = up
             if up and not was:
                 self._came_up(node.node_name)
             rows.append((node.node_name, up, self._doing(node.node_name) if up else
-                         'not running'))
+                         NOT_REACHABLE if listed else 'not running'))
         self._page.set_status(rows)
+        self.looks += 1
 
     def _doing(self, name: str) -> str:
         text = self._activity.get(name)

@@ -101,7 +101,9 @@ class System:
         return [parameter_value_to_python(v) for v in res.values]
 
     def wait(self, predicate, what, timeout=T):
-        """Wait for predicate; a timeout says what the page showed meanwhile."""
+        """Wait for predicate; a timeout says what the page showed meanwhile, how often
+        the GUI looked at the graph then, and what the GUI's and the client's graphs list."""
+        looks = self.ui.status.looks
         try:
             self.client.wait(predicate, timeout, what)
         except TimeoutError as exc:
@@ -109,10 +111,18 @@ class System:
             errors = [m['updates']['_markdown'] for _, m in list(self.probe.messages)
                       if m.get('type') == 'GuiUpdateMessage' and
                       str(m.get('updates', {}).get('_markdown', '')).startswith('Error')]
+            graph, parameters = {}, {}
+            for who, node in (('the GUI', self.ui), ('the test client', self.client.node)):
+                graph[who] = sorted(node.get_node_names_and_namespaces())
+                parameters[who] = sorted(s for s, _ in node.get_service_names_and_types()
+                                         if s.endswith('/get_parameters'))
             raise TimeoutError(f'{exc}; the page says: message {page.message.content!r}, '
                                f'preview {page.preview_text.content!r}, '
                                f'status {page.status.content!r}; errors said: '
-                               f'{errors}') from None
+                               f'{errors}; the status was looked at '
+                               f'{self.ui.status.looks - looks} times meanwhile; the graphs '
+                               f'list the nodes {graph} and the parameter services '
+                               f'{parameters}') from None
 
     def close(self):
         self.probe.close()

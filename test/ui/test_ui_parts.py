@@ -1,11 +1,13 @@
 # Copyright 2026 The samlfd_ros Authors
 # SPDX-License-Identifier: BSD-3-Clause
-"""The GUI's parts one by one: parameters, markers, the robot description, preview tags.
+"""The GUI's parts one by one: parameters, markers, the robot description, preview tags,
+the node status.
 
 Each against an independent source: a real node's own parameters, the server's marker
 builder, the package's robot model and visual poses loaded from the URDF file.
 """
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -25,6 +27,7 @@ from samlfd_ros.ui.markers import grid_box, inside, regions_from_markers
 from samlfd_ros.ui.parameters import add_parameter_clients, get_parameters, set_parameters
 from samlfd_ros.ui.preview import Preview, PreviewRequest
 from samlfd_ros.ui.robot_description import RobotView
+from samlfd_ros.ui.status import Activity, EXECUTOR, NOT_REACHABLE, SERVER, Status
 
 pytestmark = [pytest.mark.ros]
 
@@ -184,3 +187,70 @@ def test_a_report_is_taken_only_by_its_own_request():
     assert not refused.takes(info(ok=True, initial=a), 11.0)
     taken = Preview(start.request, plan, (1, 0), info(initial=a))
     assert not taken.takes(info(initial=a), 11.0)                    # it has its report
+
+
+def wait_for(predicate, timeout=10.0):
+    """Return True as soon as predicate() holds (looked at every 20 ms), False at timeout."""
+    deadline = time.monotonic() + timeout
+    ticks = threading.Event()
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        ticks.wait(0.02)
+    return True
+
+
+class StatusTable:
+    """The page's node table, as Status sets it: {name: (up, doing)}."""
+
+    def __init__(self):
+        self.rows = {}
+
+    def set_status(self, rows):
+        self.rows = {name: (up, doing) for name, up, doing in rows}
+
+
+def test_a_node_is_up_only_while_the_graph_lists_it_and_its_services_are_reachable():
+    """A node the graph lists but whose parameter services cannot be reached (what the
+    graph can keep of a process that has exited) is down, and hides no node of that
+    name whose services can; that one is up (handed to came_up once) until it is
+    destroyed. Only the GUI's namespace counts."""
+    ns = '/robot1'
+    gui_context, other_context = rclpy.Context(), rclpy.Context()
+    rclpy.init(context=gui_context)
+    rclpy.init(context=other_context)
+    gui = Node('samlfd_ui', namespace=ns, context=gui_context)
+    listed_only = Node(EXECUTOR, namespace=ns, context=gui_context,
+                       start_parameter_services=False)
+    elsewhere = Node(SERVER, context=other_context)   # in the root namespace
+    table, came_up, looks = StatusTable(), [], []
+    status = Status(gui, table, Activity(), lambda: None, came_up.append)
+
+    def shows(up):
+        status.look()
+        looks.append(1)
+        return table.rows[EXECUTOR][0] == up
+
+    real = None
+    try:
+        assert wait_for(lambda: (EXECUTOR, ns) in gui.get_node_names_and_namespaces())
+        assert wait_for(lambda: '/samlfd_server/get_parameters' in dict(
+            gui.get_service_names_and_types()))
+        assert shows(False)
+        assert table.rows[EXECUTOR] == (False, NOT_REACHABLE)
+        assert table.rows[SERVER] == (False, 'not running')
+        assert came_up == []
+        real = Node(EXECUTOR, namespace=ns, context=other_context)
+        assert wait_for(lambda: shows(True))
+        assert table.rows[EXECUTOR] == (True, 'idle') and came_up == [EXECUTOR]
+        real.destroy_node()
+        real = None
+        assert wait_for(lambda: shows(False))
+        assert table.rows[EXECUTOR] == (False, NOT_REACHABLE)
+        assert came_up == [EXECUTOR] and status.looks == len(looks)
+    finally:
+        for node in (real, elsewhere, listed_only, gui):
+            if node is not None:
+                node.destroy_node()
+        gui_context.try_shutdown()
+        other_context.try_shutdown()
