@@ -28,7 +28,11 @@ a plan that arrives on both taken once (qos.REPRODUCTION_LIVE_QOS says why); joi
 likewise on their own topic. A joint-space skill's reproduction comes as both: the
 JointTrajectory and its FK tool path on the Path topic, with the same header stamp. They
 are one plan, the joint one: a Path stamped (non-zero) as the joint plan held is not taken,
-and a joint plan replaces a held Path of its stamp.
+and a joint plan replaces a held Path of its stamp. Topics do not keep their order between
+them, so with auto_execute the Path can come first and start an execution: its joint plan,
+arriving while the Path is planned or waits for a joint state, is taken in its place; one
+arriving after the Path's trajectory was sent is held, not refused as busy (the arm already
+runs the same reproduction).
 
 Planning is samlfd_ros.robot.execution.plan_execution (pure of rclpy), before anything
 moves: the path is checked (not empty, finite, in frame_id), given orientations by
@@ -252,6 +256,7 @@ class PathExecutor(Node):
         self._recording: Optional[List[Tuple[float, np.ndarray]]] = None
         self._last_plan: Optional[_Plan] = None
         self._busy = threading.Lock()  # held while one execution runs
+        self._running: Optional[_Plan] = None  # the plan of that execution
         self._worker: Optional[threading.Thread] = None
         self._closing = threading.Event()  # set first by destroy_node: a running monitor ends
         self._first_state = threading.Event()  # a joint state has arrived
@@ -380,8 +385,22 @@ class PathExecutor(Node):
             self._publish_state()
             self.get_logger().info(f'stored a {plan.what}; call ~/execute')
             return
+        running = self._running
+        if running is not None and self._joint_twin(running) is plan:
+            self._publish_state()  # the running execution takes it if it has not sent yet
+            self.get_logger().info(f'the {plan.what} of the path being executed arrived '
+                                   "after it; it is that path's reproduction")
+            return
         if self.start_job(plan, 'auto').done.is_set():  # refused (busy): the plan is held
             self._publish_state()
+
+    def _joint_twin(self, plan: _Plan) -> Optional[_Plan]:
+        """Return the joint plan held if task plan ``plan`` is its FK Path (same stamp)."""
+        held = self._last_plan
+        if plan.space == 'task' and plan.stamp_ns and held is not None and \
+                held.space == 'joint' and held.stamp_ns == plan.stamp_ns:
+            return held
+        return None
 
     def _on_execute(self, request: Trigger.Request) -> Trigger.Response:
         """Answer one ~/execute (on the queue's worker): run the last path to its end."""
@@ -414,6 +433,7 @@ class PathExecutor(Node):
             self.get_logger().warning(job.message)
             job.done.set()
             return job
+        self._running = plan
         self._worker = threading.Thread(target=self._work, args=(job,), daemon=True,
                                         name='executor_job')
         self._worker.start()
@@ -429,6 +449,7 @@ class PathExecutor(Node):
         finally:
             with self._lock:
                 self._recording = None
+            self._running = None
             self._busy.release()
             self._publish_state()
             job.done.set()
@@ -453,8 +474,12 @@ class PathExecutor(Node):
         if latest is None or time.monotonic() - latest.received_s > timeout:
             return self._refuse(f'no joint state in the last {timeout:g} s on '
                                 f'{st.joint_states_topic}', held.n_points)
+        held = self._joint_twin(held) or held
         try:
             plan = self._plan(held, latest.q_rad, st)
+            twin = self._joint_twin(held)  # planning takes time: it may have come meanwhile
+            if twin is not None:
+                held, plan = twin, self._plan(twin, latest.q_rad, st)
         except ValueError as exc:
             return self._refuse(str(exc), held.n_points)
 

@@ -545,3 +545,89 @@ def test_execute_runs_the_latest_plan_of_either_kind(h):
         np.testing.assert_allclose(h.q(), q_path[-1], atol=5e-3)
     finally:
         h.node.set_parameters([Parameter('auto_execute', value=True)])
+
+
+# --------------------------------------------------------------- a joint plan's FK path first
+
+@contextlib.contextmanager
+def _twin_executor(h):
+    """An auto-executing executor in /twin on the harness's arm, whose joint states come
+    only through a relay the test opens (relay.set()), and the publishers of its plans."""
+    lone = PathExecutor(context=h.node.context, namespace='/twin', parameter_overrides=[
+        Parameter('auto_execute', value=True), Parameter('joint_state_timeout', value=60.0),
+        Parameter('timeout_margin', value=90.0),
+        Parameter('trajectory_topic',
+                  value='/scaled_joint_trajectory_controller/joint_trajectory'),
+        Parameter('result_topic', value='/samlfd/execution_result')])
+    relay = threading.Event()
+    out = h.client.create_publisher(JointState, '/twin/joint_states', STREAM_QOS)
+    intake = TopicIntake(h.client, JointState, '/joint_states', STREAM_QOS,
+                         on_message=lambda msg: relay.is_set() and out.publish(msg))
+    pubs = (h.client.create_publisher(Path, '/twin/samlfd/reproduction', STATE_QOS),
+            h.client.create_publisher(JointTrajectory, '/twin/samlfd/joint_reproduction',
+                                      STATE_QOS))
+    h.spinner.executor.add_node(lone)
+    try:
+        yield lone, relay, pubs
+    finally:
+        relay.set()  # a job still waiting for a joint state ends
+        h.wait(lambda: not lone._busy.locked(), 120.0, 'the /twin executor idle')
+        h.spinner.executor.remove_node(lone)
+        intake.close()
+        lone.destroy_node()
+
+
+def _joint_plan_and_fk(q_now, stamp_ns):
+    """A joint plan near q_now (joint 0 turns 0.15 rad) and its FK Path, both stamped."""
+    q_path = np.tile(q_now, (20, 1))
+    q_path[:, 0] += np.linspace(0.0, 0.15, 20)
+    poses = [kinematics.fk_pose(ROBOT, q) for q in q_path]
+    fk_path = cv.arrays_to_path(np.array([p for p, _ in poses]),
+                                np.array([quat for _, quat in poses]))
+    fk_path.header.stamp.sec, fk_path.header.stamp.nanosec = divmod(stamp_ns, 10 ** 9)
+    return q_path, _joint_msg(q_path, stamp_ns=stamp_ns), fk_path
+
+
+def test_a_joint_plan_after_its_fk_path_is_executed_in_its_place(h):
+    """With auto_execute, the FK Path of a joint plan can come first (topics keep no order
+    between them) and start an execution; its joint plan, arriving while that execution
+    waits for a joint state, is executed instead: one result, judged in joint space, and no
+    'busy' refusal."""
+    h.wait_idle()
+    with _twin_executor(h) as (lone, relay, (path_pub, joint_pub)):
+        q_path, joints, fk_path = _joint_plan_and_fk(h.q(), 9_000_000_009)
+        n_before = len(h.results)
+        h.publish(fk_path, path_pub)
+        h.wait(lambda: lone._busy.locked(), 10.0, 'the FK path to start a job')
+        h.publish(joints, joint_pub)
+        h.wait(lambda: lone._last_plan.space == 'joint', 10.0, 'the joint plan held')
+        relay.set()
+        result = h.next_result(n_before)
+        assert result['level_name'] == 'OK', result['message']
+        assert result['values']['space'] == 'joint'
+        h.wait(lambda: not lone._busy.locked(), 30.0, 'the job to end')
+        with h.lock:
+            assert len(h.results) == n_before + 1, h.results[n_before:]
+        np.testing.assert_allclose(h.q(), q_path[-1], atol=h.node.settings.joint_goal_tolerance)
+
+
+def test_a_joint_plan_after_its_fk_path_was_sent_is_held_not_refused(h):
+    """A joint plan arriving once its FK Path's trajectory was sent (the arm runs that
+    same reproduction) is held for ~/execute, not refused as busy: the Path's execution
+    is the one result (a refusal would have come before it, on the same topic)."""
+    h.wait_idle()
+    with _twin_executor(h) as (lone, relay, (path_pub, joint_pub)):
+        relay.set()
+        h.wait(lambda: lone._latest is not None, 10.0, 'joint states through the relay')
+        _, joints, fk_path = _joint_plan_and_fk(h.q(), 9_100_000_009)
+        n_before, n_sent = len(h.results), len(h.sent)
+        h.publish(fk_path, path_pub)
+        h.wait(lambda: len(h.sent) > n_sent, 30.0, 'the FK path sent to the arm')
+        h.publish(joints, joint_pub)
+        result = h.next_result(n_before)
+        assert result['level_name'] == 'OK', result['message']
+        assert result['values']['space'] == 'task'
+        assert lone._last_plan.space == 'joint' and lone._last_plan.stamp_ns == 9_100_000_009
+        h.wait(lambda: not lone._busy.locked(), 30.0, 'the job to end')
+        with h.lock:
+            assert len(h.results) == n_before + 1, h.results[n_before:]
