@@ -252,7 +252,7 @@ class Demo:
             else:
                 demo = client.demonstration(s.timeout)
             t_call = time.monotonic()
-            summary = client.compute_regions_when_ready(s.timeout)
+            summary = client.compute_regions_when_ready(s.timeout, space=s.space)
             regions_wall = time.monotonic() - t_call
             phase('regions')
             if not summary.result_file:

@@ -350,20 +350,30 @@ class SystemClient:
         step(self.set_freedrive(False, timeout), 'freedrive off')
         return stopped
 
-    def compute_regions_when_ready(self, timeout: float) -> RegionsSummary:
+    def compute_regions_when_ready(self, timeout: float, space: Optional[str] = None
+                                   ) -> RegionsSummary:
         """Compute regions, asking again while the server has no demonstration yet.
 
         That this client has the latched demonstration does not mean the server has it
-        (each subscription is matched on its own); raises SystemCallError with the
-        server's reason on any other failure.
+        (each subscription is matched on its own). space ('task' or 'joint'): ask again
+        while the server's demonstration is of the other space; a joint skill's
+        recording is two demonstrations on two topics, which keep no order between
+        them, so for a moment the server may hold its tool path. Raises SystemCallError
+        with the server's reason on any other failure, or at timeout.
         """
         deadline = time.monotonic() + timeout
         while True:
             ok, message = self.trigger(names.COMPUTE_REGIONS, max(0.1, deadline -
                                                                   time.monotonic()))
-            if ok:
-                return RegionsSummary.from_json(message)
-            if 'no demonstration yet' not in message or time.monotonic() > deadline:
+            summary = RegionsSummary.from_json(message) if ok else None
+            learned = summary and summary.data.get('demonstration', {}).get('space', 'task')
+            if summary is not None and space in (None, learned):
+                return summary
+            if summary is not None and time.monotonic() > deadline:
+                raise SystemCallError(f'compute_regions computed a {learned}-space '
+                                      f'demonstration for {timeout:g} s; expected {space}')
+            if summary is None and ('no demonstration yet' not in message or
+                                    time.monotonic() > deadline):
                 raise SystemCallError(f'compute_regions failed: {message}')
             # the server will get the latched demonstration shortly: look again soon
             self._pause(_LOOK_AGAIN_S)
