@@ -218,9 +218,12 @@ def test_a_fresh_run_decides_the_grid_points_as_committed(taught):
             if a not in undecided and b not in undecided]
     differ = [(k, a, b) for k, a, b in both if a != b]
     assert len(both) > len(then) / 2, 'most of the grid must be decided in both runs'
-    assert len(differ) <= DECIDED_DISAGREEMENT * len(then), differ
+    # what was taught, for a failure: a teaching the load bent, or a change of behaviour
+    taught_as = (f"taught: {report['recorder']}; demonstration {report['demonstration']}; "
+                 f"regions {report['regions']['text']}")
+    assert len(differ) <= DECIDED_DISAGREEMENT * len(then), (differ, taught_as)
     share = [np.mean([c in undecided for c in classes]) for classes in (fresh, then)]
-    assert abs(share[0] - share[1]) <= SHARE_TOLERANCE, share
+    assert abs(share[0] - share[1]) <= SHARE_TOLERANCE, (share, taught_as)
     # the committed classes are those of the committed outright shares
     for name, value in summary['regions']['untied_shares'].items():
         if name in summary['settings']['representations'] or name == 'infeasible':
