@@ -9,7 +9,6 @@ samlfd_server's ~/reproduce_from_current that answers and publishes a tool path,
 server does for a joint-space skill.
 """
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -33,20 +32,11 @@ from samlfd_ros.robot.model import load_robot
 from samlfd_ros.ui.joint import joint_region_clouds
 from samlfd_ros.ui.node import SamlfdUi
 
+from ui_waits import wait_for
+
 pytestmark = [pytest.mark.ros]
 
 ROBOT = load_robot('ur5e')
-
-
-def wait_for(predicate, timeout):
-    """Return True as soon as predicate() holds (looked at every 20 ms), False at timeout."""
-    deadline = time.monotonic() + timeout
-    ticks = threading.Event()
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        ticks.wait(0.02)
-    return True
 
 
 def _joint_demo(n=60):

@@ -7,7 +7,6 @@ Each against an independent source: a real node's own parameters, the server's m
 builder, the package's robot model and visual poses loaded from the URDF file.
 """
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -28,6 +27,8 @@ from samlfd_ros.ui.parameters import add_parameter_clients, get_parameters, set_
 from samlfd_ros.ui.preview import Preview, PreviewRequest
 from samlfd_ros.ui.robot_description import RobotView
 from samlfd_ros.ui.status import Activity, EXECUTOR, NOT_REACHABLE, SERVER, Status
+
+from ui_waits import wait_for
 
 pytestmark = [pytest.mark.ros]
 
@@ -187,17 +188,6 @@ def test_a_report_is_taken_only_by_its_own_request():
     assert not refused.takes(info(ok=True, initial=a), 11.0)
     taken = Preview(start.request, plan, (1, 0), info(initial=a))
     assert not taken.takes(info(initial=a), 11.0)                    # it has its report
-
-
-def wait_for(predicate, timeout=10.0):
-    """Return True as soon as predicate() holds (looked at every 20 ms), False at timeout."""
-    deadline = time.monotonic() + timeout
-    ticks = threading.Event()
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        ticks.wait(0.02)
-    return True
 
 
 class StatusTable:
