@@ -111,9 +111,9 @@ class BagFileWriter:
                 raise FileExistsError(f'bag {self.path} exists already, not overwriting it')
             if staged:
                 self._stage()
-            self.directory.mkdir(parents=False, exist_ok=False)
             file = self.directory / (self.directory.name + STORAGES[storage])
             try:
+                self.directory.mkdir(parents=False, exist_ok=False)
                 _store = McapStorage(file, chunk_bytes) if storage == 'mcap' else \
                     Sqlite3Storage(file)
             except BaseException:
